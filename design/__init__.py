@@ -1,0 +1,1 @@
+"""turboctl stage: design."""

@@ -1,0 +1,44 @@
+"""turboctl plants: nonlinear physics, written once in CasADi.
+
+>>> import plants
+>>> igv = plants.load("igv")
+>>> igv.state_names[:3]
+['solenoid_force', 'core_position', 'core_velocity']
+"""
+
+from . import elements
+from .errors import (
+    DataError,
+    DesignError,
+    LinearizationError,
+    ParameterError,
+    SignalError,
+    SimulationError,
+    TrimError,
+    TurboctlError,
+    UnknownPlantError,
+)
+from .model import ModelBuilder, Plant, Signal
+from .parameters import ParameterSet, parameter
+from .registry import available, default_parameters, load
+
+__all__ = [
+    "DataError",
+    "DesignError",
+    "LinearizationError",
+    "ModelBuilder",
+    "ParameterError",
+    "ParameterSet",
+    "Plant",
+    "Signal",
+    "SignalError",
+    "SimulationError",
+    "TrimError",
+    "TurboctlError",
+    "UnknownPlantError",
+    "available",
+    "default_parameters",
+    "elements",
+    "load",
+    "parameter",
+]

@@ -1,0 +1,36 @@
+"""Hydraulic and mechanical element library shared by every hydraulic plant.
+
+One law per function, each working on CasADi symbols and on plain floats alike; the
+docstring gives the equation, the seed paper's equation number where there is one, and
+units (SI). The reference page is ``docs/plants/elements.md``.
+"""
+
+from .amplifier import hydraulic_amplifier_flows, nozzle_null_gap
+from .chamber import chamber_pressure_rate, chamber_volume
+from .contact import end_stop_force
+from .leakage import annular_leakage, laminar_leakage
+from .mechanics import mass_spring_damper_acceleration, spring_force
+from .orifice import orifice_flow, transition_pressure
+from .smooth import smooth_abs, smooth_positive
+from .solenoid import first_order_lag_rate, proportional_solenoid_force
+from .spool import four_way_land_areas, land_area
+
+__all__ = [
+    "annular_leakage",
+    "chamber_pressure_rate",
+    "chamber_volume",
+    "end_stop_force",
+    "first_order_lag_rate",
+    "four_way_land_areas",
+    "hydraulic_amplifier_flows",
+    "laminar_leakage",
+    "land_area",
+    "mass_spring_damper_acceleration",
+    "nozzle_null_gap",
+    "orifice_flow",
+    "proportional_solenoid_force",
+    "smooth_abs",
+    "smooth_positive",
+    "spring_force",
+    "transition_pressure",
+]

@@ -1,0 +1,435 @@
+"""The symbolic plant: declared once, everything else derived.
+
+:class:`ModelBuilder` is the small declare-then-freeze API (in the manner of do-mpc's
+``Model``): declare states, inputs and outputs with units, write their right-hand sides
+from the element functions, then :meth:`ModelBuilder.build` freezes them into a
+:class:`Plant`. A plant holds one CasADi graph ``f(x, u, p)``, ``h(x, u, p)``; simulation
+(CVODES), ``nlsys()`` for python-control, trim and linearization all evaluate that graph,
+so they cannot disagree.
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .errors import SignalError, TrimError
+from .parameters import ParameterSet
+
+__all__ = ["Signal", "ModelBuilder", "Plant"]
+
+
+@dataclass(frozen=True)
+class Signal:
+    """A named state, input or output.
+
+    Attributes
+    ----------
+    name : str
+        Identifier (python-control signal name; no '.').
+    unit : str
+        SI unit of the value.
+    description : str
+        What it is.
+    display_unit : str
+        Unit for tables, plots and the command line.
+    scale : float
+        Typical magnitude (SI). Used to scale the integrator's absolute tolerance and
+        finite-difference steps, so pressures (~1e6 Pa) and positions (~1e-4 m) are
+        treated alike.
+    nominal : float
+        Nominal value (inputs: the value used when none is given; states: the initial guess).
+    low, high : float or None
+        Physical range, where one exists (used as trim bounds).
+    """
+
+    name: str
+    unit: str
+    description: str
+    display_unit: str
+    scale: float
+    nominal: float = 0.0
+    low: float | None = None
+    high: float | None = None
+
+
+def _check_name(name: str, taken: set[str]) -> None:
+    if not name.isidentifier() or "." in name:
+        raise SignalError(f"signal name {name!r} must be an identifier without '.'")
+    if name in taken:
+        raise SignalError(f"signal name {name!r} is declared twice")
+
+
+class ModelBuilder:
+    """Declare a plant symbolically, then :meth:`build` it.
+
+    Parameters
+    ----------
+    name : str
+        Plant name (``"igv"``, ``"fcu"``...).
+    params : ParameterSet
+        The numeric parameter set; ``builder.p`` is its symbolic twin, whose fields are
+        CasADi symbols, so parameters stay arguments of the graph (``p`` in ``f(x, u, p)``).
+    description : str
+        One line for listings.
+
+    Examples
+    --------
+    >>> b = ModelBuilder("tank", params)            # doctest: +SKIP
+    >>> level = b.state("level", "m", "water level", scale=1.0, nominal=0.5)
+    >>> inflow = b.input("inflow", "m**3/s", "inflow", nominal=1e-3, scale=1e-3)
+    >>> b.set_rhs("level", (inflow - 1e-3 * level) / b.p.area)
+    >>> b.output("level", "m", "water level", level)
+    >>> plant = b.build()
+    """
+
+    def __init__(self, name: str, params: ParameterSet, description: str = ""):
+        self.name = name
+        self.description = description
+        self.params = params
+        self.p, self._p_sym = type(params).symbolic()
+        self._states: list[tuple[Signal, ca.SX]] = []
+        self._inputs: list[tuple[Signal, ca.SX]] = []
+        self._outputs: list[tuple[Signal, ca.SX]] = []
+        self._rhs: dict[str, ca.SX] = {}
+        self._taken: dict[str, set[str]] = {"state": set(), "input": set(), "output": set()}
+        self._hold: dict[str, float] = {}
+
+    def _signal(self, kind, name, unit, description, display, scale, nominal, low, high):
+        _check_name(name, self._taken[kind])
+        self._taken[kind].add(name)
+        if not scale > 0:
+            raise SignalError(f"{kind} {name!r}: scale must be > 0")
+        return Signal(name, unit, description, display or unit, float(scale), float(nominal),
+                      low, high)
+
+    def state(self, name: str, unit: str, description: str, *, scale: float,
+              nominal: float = 0.0, display: str | None = None, low: float | None = None,
+              high: float | None = None) -> ca.SX:
+        """Declare a state; returns its symbol. ``nominal`` is the initial guess."""
+        sig = self._signal("state", name, unit, description, display, scale, nominal, low, high)
+        sym = ca.SX.sym(name)
+        self._states.append((sig, sym))
+        return sym
+
+    def input(self, name: str, unit: str, description: str, *, nominal: float, scale: float,
+              display: str | None = None, low: float | None = None,
+              high: float | None = None) -> ca.SX:
+        """Declare an input; ``nominal`` is its value when a simulation does not give one."""
+        sig = self._signal("input", name, unit, description, display, scale, nominal, low, high)
+        sym = ca.SX.sym(name)
+        self._inputs.append((sig, sym))
+        return sym
+
+    def output(self, name: str, unit: str, description: str, expr, *, scale: float = 1.0,
+               display: str | None = None) -> None:
+        """Declare an output ``y = h(x, u, p)``."""
+        sig = self._signal("output", name, unit, description, display, scale, 0.0, None, None)
+        self._outputs.append((sig, ca.SX(expr)))
+
+    def set_rhs(self, state_name: str, expr) -> None:
+        """Set ``d(state)/dt``."""
+        if state_name not in self._taken["state"]:
+            raise SignalError(f"set_rhs: unknown state {state_name!r}")
+        if state_name in self._rhs:
+            raise SignalError(f"set_rhs: state {state_name!r} already has a right-hand side")
+        self._rhs[state_name] = ca.SX(expr)
+
+    def hold_for_nominal(self, **values: float) -> None:
+        """States held at these values (SI) when the nominal initial state is solved.
+
+        The nominal initial state is the steady state at nominal inputs with these
+        states held and their own equations dropped (e.g. an integrating piston held
+        at mid-stroke).
+        """
+        for k, v in values.items():
+            if k not in self._taken["state"]:
+                raise SignalError(f"hold_for_nominal: unknown state {k!r}")
+            self._hold[k] = float(v)
+
+    def build(self, rebuild: Callable[[ParameterSet], Plant] | None = None) -> Plant:
+        """Freeze the declarations into a :class:`Plant`."""
+        missing = [s.name for s, _ in self._states if s.name not in self._rhs]
+        if missing:
+            raise SignalError(f"{self.name}: state {missing[0]!r} has no right-hand side")
+        x = ca.vertcat(*[s for _, s in self._states])
+        u = ca.vertcat(*[s for _, s in self._inputs])
+        f = ca.vertcat(*[self._rhs[s.name] for s, _ in self._states])
+        h = ca.vertcat(*[e for _, e in self._outputs])
+        return Plant(
+            name=self.name,
+            description=self.description,
+            params=self.params,
+            states=tuple(s for s, _ in self._states),
+            inputs=tuple(s for s, _ in self._inputs),
+            outputs=tuple(s for s, _ in self._outputs),
+            x=x, u=u, p=self._p_sym, f=f, h=h,
+            hold=dict(self._hold),
+            rebuild=rebuild,
+        )
+
+
+class Plant:
+    """A nonlinear plant ``dx/dt = f(x, u, p)``, ``y = h(x, u, p)`` with named signals.
+
+    Do not construct directly: use :func:`plants.load` (or a :class:`ModelBuilder`).
+
+    Attributes
+    ----------
+    name, description : str
+    params : ParameterSet
+        Numeric parameters (SI); ``p`` in the graph.
+    states, inputs, outputs : tuple of Signal
+    x, u, p : casadi.SX
+        Symbols of states, inputs and parameters.
+    f, h : casadi.SX
+        Right-hand side and output expressions.
+    """
+
+    def __init__(self, *, name, description, params, states, inputs, outputs, x, u, p, f, h,
+                 hold, rebuild):
+        self.name = name
+        self.description = description
+        self.params = params
+        self.states = states
+        self.inputs = inputs
+        self.outputs = outputs
+        self.x, self.u, self.p, self.f, self.h = x, u, p, f, h
+        self._hold = hold
+        self._rebuild = rebuild
+        self.f_function = ca.Function("f", [x, u, p], [f], ["x", "u", "p"], ["xdot"])
+        self.h_function = ca.Function("h", [x, u, p], [h], ["x", "u", "p"], ["y"])
+        self._p_value = params.vector()
+        self._nominal_state = None
+
+    # ------------------------------------------------------------------ names
+    @property
+    def state_names(self) -> list[str]:
+        return [s.name for s in self.states]
+
+    @property
+    def input_names(self) -> list[str]:
+        return [s.name for s in self.inputs]
+
+    @property
+    def output_names(self) -> list[str]:
+        return [s.name for s in self.outputs]
+
+    @property
+    def nstates(self) -> int:
+        return len(self.states)
+
+    @property
+    def ninputs(self) -> int:
+        return len(self.inputs)
+
+    @property
+    def noutputs(self) -> int:
+        return len(self.outputs)
+
+    def _index(self, kind: str, name: str) -> int:
+        names = {"state": self.state_names, "input": self.input_names,
+                 "output": self.output_names}[kind]
+        try:
+            return names.index(name)
+        except ValueError:
+            close = difflib.get_close_matches(name, names, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise SignalError(
+                f"plant {self.name!r} has no {kind} {name!r}{hint}; {kind}s: {', '.join(names)}"
+            ) from None
+
+    def state_index(self, name: str) -> int:
+        return self._index("state", name)
+
+    def input_index(self, name: str) -> int:
+        return self._index("input", name)
+
+    def output_index(self, name: str) -> int:
+        return self._index("output", name)
+
+    def signal(self, name: str) -> Signal:
+        """The declaration of a state, input or output by name (states first)."""
+        for group in (self.states, self.inputs, self.outputs):
+            for s in group:
+                if s.name == name:
+                    return s
+        names = self.state_names + self.input_names + self.output_names
+        close = difflib.get_close_matches(name, names, n=1)
+        hint = f" (did you mean {close[0]!r}?)" if close else ""
+        raise SignalError(f"plant {self.name!r} has no signal {name!r}{hint}")
+
+    # --------------------------------------------------------------- numerics
+    @property
+    def parameter_vector(self) -> np.ndarray:
+        """The numeric ``p`` of the graph (SI, declaration order)."""
+        return self._p_value.copy()
+
+    def nominal_inputs(self) -> np.ndarray:
+        return np.array([s.nominal for s in self.inputs], dtype=float)
+
+    def state_scales(self) -> np.ndarray:
+        return np.array([s.scale for s in self.states], dtype=float)
+
+    def input_scales(self) -> np.ndarray:
+        return np.array([s.scale for s in self.inputs], dtype=float)
+
+    def output_scales(self) -> np.ndarray:
+        return np.array([s.scale for s in self.outputs], dtype=float)
+
+    def rhs(self, x, u=None, p=None) -> np.ndarray:
+        """Evaluate ``f(x, u, p)`` numerically (defaults: nominal inputs, own parameters)."""
+        u = self.nominal_inputs() if u is None else u
+        p = self._p_value if p is None else p
+        return np.asarray(self.f_function(x, u, p)).ravel()
+
+    def output(self, x, u=None, p=None) -> np.ndarray:
+        """Evaluate ``h(x, u, p)`` numerically."""
+        u = self.nominal_inputs() if u is None else u
+        p = self._p_value if p is None else p
+        return np.asarray(self.h_function(x, u, p)).ravel()
+
+    def input_vector(self, values: Mapping[str, float] | None = None, base=None) -> np.ndarray:
+        """Input vector from a ``name -> value`` mapping, others from ``base`` or nominal."""
+        u = self.nominal_inputs() if base is None else np.array(base, dtype=float)
+        for k, v in (values or {}).items():
+            u[self.input_index(k)] = float(v)
+        return u
+
+    def state_vector(self, values) -> np.ndarray:
+        """State vector from an array, a ``name -> value`` mapping (others nominal), or an
+        operating point (any object with ``states`` and ``inputs`` arrays)."""
+        if values is None:
+            return self.nominal_state()
+        if hasattr(values, "states") and hasattr(values, "inputs"):
+            x = np.asarray(values.states, dtype=float).ravel()
+        elif isinstance(values, Mapping):
+            x = self.nominal_state()
+            for k, v in values.items():
+                x[self.state_index(k)] = float(v)
+        else:
+            x = np.asarray(values, dtype=float).ravel()
+        if x.shape != (self.nstates,):
+            raise SignalError(
+                f"plant {self.name!r}: initial state has {x.size} values, expected {self.nstates}"
+            )
+        if not np.all(np.isfinite(x)):
+            bad = self.state_names[int(np.flatnonzero(~np.isfinite(x))[0])]
+            raise SignalError(f"plant {self.name!r}: initial state {bad!r} is not finite")
+        return x
+
+    def nominal_state(self) -> np.ndarray:
+        """The plant's nominal initial state: steady at nominal inputs, with the states
+        named by the builder's ``hold_for_nominal`` held (e.g. the EHSA piston at
+        mid-stroke), solved by Newton on the exact Jacobian."""
+        if self._nominal_state is None:
+            self._nominal_state = self._solve_nominal_state()
+        return self._nominal_state.copy()
+
+    def _solve_nominal_state(self) -> np.ndarray:
+        x0 = np.array([s.nominal for s in self.states], dtype=float)
+        held = [self.state_index(k) for k in self._hold]
+        for k, v in self._hold.items():
+            x0[self.state_index(k)] = v
+        free = [i for i in range(self.nstates) if i not in held]
+        if not free:
+            return x0
+        scale = self.state_scales()[free]
+        z = ca.SX.sym("z", len(free))
+        xs = ca.SX(x0)
+        for j, i in enumerate(free):
+            xs[i] = z[j] * scale[j]
+        fsub = ca.substitute(self.f, self.x, xs)
+        fsub = ca.substitute(fsub, ca.vertcat(self.u, self.p),
+                             ca.DM(np.concatenate([self.nominal_inputs(), self._p_value])))
+        rows = free
+        g = ca.Function("g", [z], [fsub[rows] * 1.0])
+        # scale each residual by its state's scale so that pressures and positions weigh alike
+        gscaled = ca.Function("gs", [z], [g(z) / ca.DM(scale)])
+        solver = ca.rootfinder("nominal", "newton", gscaled,
+                               {"abstol": 1e-12, "max_iter": 200, "error_on_fail": False})
+        zsol = np.asarray(solver(x0[free] / scale)).ravel()
+        res = np.abs(np.asarray(gscaled(zsol)).ravel())
+        if not np.all(np.isfinite(zsol)) or res.max() > 1e-6:
+            worst = free[int(np.argmax(res))]
+            raise TrimError(
+                f"plant {self.name!r}: nominal state did not converge; largest residual "
+                f"{res.max():.3g} in d({self.state_names[worst]})/dt"
+            )
+        x = x0.copy()
+        x[free] = zsol * scale
+        return x
+
+    # ------------------------------------------------------------ derivations
+    def with_params(self, overrides: Mapping | ParameterSet) -> Plant:
+        """The same plant with other parameter values (a new graph is not needed for
+        numbers, but a new plant keeps provenance and nominal inputs consistent)."""
+        if isinstance(overrides, ParameterSet):
+            params = overrides
+        else:
+            params = self.params.replace(overrides)
+        if self._rebuild is None:
+            raise SignalError(f"plant {self.name!r} cannot be rebuilt with new parameters")
+        return self._rebuild(params)
+
+    def nlsys(self):
+        """The plant as a python-control ``NonlinearIOSystem`` with the same signal names.
+
+        The update and output functions evaluate the same CasADi graph as
+        :meth:`simulate`; this is the interoperability path (and the baseline of the
+        benchmarks), not the fast one.
+        """
+        import control
+
+        f, h, p = self.f_function, self.h_function, self._p_value
+
+        def updfcn(t, x, u, params=None):
+            return np.asarray(f(x, u, p)).ravel()
+
+        def outfcn(t, x, u, params=None):
+            return np.asarray(h(x, u, p)).ravel()
+
+        return control.nlsys(
+            updfcn, outfcn, inputs=self.input_names, outputs=self.output_names,
+            states=self.state_names, name=self.name,
+        )
+
+    def simulate(self, t: Sequence[float], inputs: Mapping | None = None, x0=None, *,
+                 rtol: float = 1e-6, atol: float = 1e-8, max_steps: int = 200000):
+        """Simulate the plant with CVODES (BDF, exact Jacobian) on the time grid ``t``.
+
+        Parameters
+        ----------
+        t : array_like
+            Increasing output times [s].
+        inputs : mapping, optional
+            ``input name -> value``: a constant, an array over ``t`` (linear between
+            samples) or a callable of time. Inputs not given keep their nominal values, or,
+            when ``x0`` is an operating point, that operating point's input values.
+        x0 : array, mapping, operating point, optional
+            Initial state; default :meth:`nominal_state`.
+        rtol, atol : float
+            Relative tolerance; absolute tolerance relative to each state's scale.
+
+        Returns
+        -------
+        control.TimeResponseData
+            With named states, inputs and outputs.
+
+        Raises
+        ------
+        SimulationError
+            If the integrator fails, with the time reached and the state there.
+        """
+        from .simulation import simulate
+
+        return simulate(self, t, inputs=inputs, x0=x0, rtol=rtol, atol=atol,
+                        max_steps=max_steps)
+
+    def __repr__(self):
+        return (f"<Plant {self.name!r}: {self.nstates} states, {self.ninputs} inputs, "
+                f"{self.noutputs} outputs>")

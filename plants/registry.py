@@ -1,0 +1,103 @@
+"""Plant registry: ``plants.load(name, params=None)``."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from .errors import ParameterError, UnknownPlantError
+from .parameters import ParameterSet, read_toml
+
+__all__ = ["register", "load", "available", "default_parameters", "PlantEntry"]
+
+
+@dataclass(frozen=True)
+class PlantEntry:
+    name: str
+    description: str
+    parameter_class: type[ParameterSet]
+    builder: Callable[..., object]
+    data_file: str  # file name in plants/data
+
+
+_REGISTRY: dict[str, PlantEntry] = {}
+
+
+def register(name: str, description: str, parameter_class, builder, data_file: str) -> None:
+    """Register a plant (the plant modules call this on import)."""
+    _REGISTRY[name] = PlantEntry(name, description, parameter_class, builder, data_file)
+
+
+def _entry(name: str) -> PlantEntry:
+    _ensure_registered()
+    if name not in _REGISTRY:
+        raise UnknownPlantError(
+            f"unknown plant {name!r}; available: {', '.join(sorted(_REGISTRY))}"
+        )
+    return _REGISTRY[name]
+
+
+def available() -> list[str]:
+    """Names of the registered plants."""
+    _ensure_registered()
+    return sorted(_REGISTRY)
+
+
+def data_path(file_name: str) -> Path:
+    return Path(str(resources.files("plants") / "data" / file_name))
+
+
+def default_parameters(name: str) -> ParameterSet:
+    """The shipped parameter set of a plant."""
+    entry = _entry(name)
+    return entry.parameter_class.from_toml(data_path(entry.data_file))
+
+
+def load(name: str, params: str | Path | Mapping | ParameterSet | None = None):
+    """Load a plant by name.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`available` (``igv``, ``pts``, ``fcu``, ...).
+    params : str, Path, mapping or ParameterSet, optional
+        ``None``: the shipped set. A TOML path or a mapping: overrides of the shipped
+        set (values may carry units, ``{"supply_pressure": "15 bar"}``). A ParameterSet:
+        used as is.
+
+    Returns
+    -------
+    plants.model.Plant
+
+    Raises
+    ------
+    UnknownPlantError, ParameterError
+    """
+    entry = _entry(name)
+    base = default_parameters(name)
+    if params is None:
+        chosen = base
+    elif isinstance(params, ParameterSet):
+        if not isinstance(params, entry.parameter_class):
+            raise ParameterError(
+                f"plant {name!r} takes {entry.parameter_class.__name__}, "
+                f"not {type(params).__name__}"
+            )
+        chosen = params
+    elif isinstance(params, Mapping):
+        chosen = base.replace(params, source="<overrides>")
+    elif isinstance(params, (str, Path)):
+        doc = read_toml(params)
+        table = doc.get("parameters", {k: v for k, v in doc.items() if k != "meta"})
+        chosen = base.replace(table, source=str(params))
+    else:
+        raise ParameterError(f"params must be a path, a mapping or a parameter set, "
+                             f"not {type(params).__name__}")
+    return entry.builder(chosen, name)
+
+
+def _ensure_registered() -> None:
+    # plant modules register themselves; importing them here keeps plants.load lazy-safe
+    from . import catalog  # noqa: F401

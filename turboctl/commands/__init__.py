@@ -1,0 +1,6 @@
+"""One module a command; each has ``register(subparsers)`` setting ``func``.
+
+A new command adds its module name to :data:`COMMANDS`.
+"""
+
+COMMANDS = ["params", "simulate"]

@@ -1,0 +1,32 @@
+"""turboctl params --plant P: the parameter table (name, value, unit, provenance)."""
+
+from __future__ import annotations
+
+from plants.units import format_value
+
+from ..common import dump_json, load_plant, print_table
+
+
+def register(sub):
+    p = sub.add_parser("params", help="list a plant's parameters with units and provenance",
+                       description="List a plant's parameters: name, value in its display "
+                       "unit, unit, provenance (seed / public / assumed / derived / "
+                       "calibrated / user), and what it is.")
+    p.add_argument("--plant", required=True, help="plant name (igv, pts, fcu, ...)")
+    p.add_argument("--params", metavar="FILE", help="TOML file of parameter overrides")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a parameter, e.g. --set 'supply_pressure=15 bar'")
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    plant = load_plant(args.plant, args.set, args.params)
+    rows = plant.params.table()
+    if args.json:
+        print(dump_json(rows))
+        return 0
+    for r in rows:
+        r["value"] = format_value(r["value"])
+    print_table(rows, ["name", "value", "unit", "provenance", "description"])
+    return 0

@@ -1,0 +1,88 @@
+"""turboctl simulate --plant P --input name=value ...: open-loop simulation."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from plants.units import format_value, from_si
+
+from ..common import (
+    atomic_path,
+    atomic_write_text,
+    load_plant,
+    parse_assignments,
+    print_table,
+    response_csv,
+    signal_value,
+)
+
+
+def register(sub):
+    p = sub.add_parser("simulate", help="simulate a plant open loop",
+                       description="Simulate a plant from its nominal initial state with "
+                       "the given inputs held from t = 0 (a step from nominal). Prints "
+                       "the final value of every output.")
+    p.add_argument("--plant", required=True, help="plant name (igv, pts, fcu, ...)")
+    p.add_argument("--input", action="append", metavar="NAME=VALUE",
+                   help="input value from t=0, e.g. current=0.1 or 'supply_pressure=15 bar'")
+    p.add_argument("--duration", type=float, default=0.5, help="simulated time [s]")
+    p.add_argument("--samples", type=int, default=1001, help="output samples")
+    p.add_argument("--params", metavar="FILE", help="TOML file of parameter overrides")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter")
+    p.add_argument("--csv", metavar="FILE", help="write every signal over time to CSV")
+    p.add_argument("--plot", metavar="FILE", help="write a PNG of the chosen outputs")
+    p.add_argument("--output", action="append", metavar="NAME",
+                   help="output to plot (repeatable; default: the first three)")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    from plants.errors import SignalError
+
+    plant = load_plant(args.plant, args.set, args.params)
+    if not args.duration > 0 or args.samples < 2:
+        raise SignalError("--duration must be > 0 and --samples >= 2")
+    inputs = {k: signal_value(plant, k, v) for k, v in
+              parse_assignments(args.input, "--input").items()}
+    for k in inputs:
+        plant.input_index(k)
+    t = np.linspace(0.0, args.duration, args.samples)
+    names = args.output or plant.output_names[:3]
+    for n in names:
+        plant.output_index(n)
+    response = plant.simulate(t, inputs=inputs)
+    if args.csv:
+        atomic_write_text(args.csv, response_csv(plant, response))
+    if args.plot:
+        _plot(plant, response, names, args.plot)
+    rows = []
+    for k, sig in enumerate(plant.outputs):
+        rows.append({"output": sig.name,
+                     "final": format_value(from_si(response.outputs[k, -1], sig.unit,
+                                                   sig.display_unit)),
+                     "unit": sig.display_unit})
+    print_table(rows, ["output", "final", "unit"])
+    return 0
+
+
+def _plot(plant, response, names, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(len(names), 1, sharex=True, figsize=(7, 2.2 * len(names) + 0.5),
+                             squeeze=False)
+    for ax, name in zip(axes[:, 0], names):
+        sig = plant.signal(name)
+        k = plant.output_index(name)
+        ax.plot(response.time, [from_si(v, sig.unit, sig.display_unit)
+                                for v in response.outputs[k]])
+        ax.set_ylabel(f"{name} [{sig.display_unit}]")
+        ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(f"{plant.name}: open-loop simulation")
+    fig.tight_layout()
+    with atomic_path(path, ".png") as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)

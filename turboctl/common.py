@@ -1,0 +1,153 @@
+"""Wiring shared by the commands: argument parsing with units, loading, atomic output."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import plants
+from plants.errors import SignalError
+from plants.units import from_si, parse_quantity
+
+__all__ = [
+    "parse_assignments",
+    "signal_value",
+    "load_plant",
+    "atomic_write_text",
+    "atomic_path",
+    "print_table",
+    "response_csv",
+    "dump_json",
+]
+
+
+def parse_assignments(items: list[str] | None, option: str) -> dict[str, str]:
+    """``["a=1", "b=2 bar"]`` (or comma-separated) -> ``{"a": "1", "b": "2 bar"}``."""
+    out: dict[str, str] = {}
+    for item in items or []:
+        for part in _split(item):
+            if "=" not in part:
+                raise SignalError(f"{option} {part!r}: expected name=value")
+            k, v = part.split("=", 1)
+            out[k.strip()] = v.strip()
+    return out
+
+
+def _split(item: str) -> list[str]:
+    # commas separate assignments, but not inside a value like "1,5"; keep it simple:
+    return [p for p in item.split(",") if p.strip()]
+
+
+def signal_value(plant, name: str, text: str) -> float:
+    """A value typed on the command line for a signal, in SI.
+
+    A bare number is accepted only where the signal's display unit is its SI unit (a
+    current in A); otherwise a unit must be given (``15 bar``), so that ``15`` can never
+    silently mean 15 Pa.
+    """
+    sig = plant.signal(name)
+    try:
+        float(text)
+        bare = True
+    except ValueError:
+        bare = False
+    if bare and sig.display_unit != sig.unit:
+        raise SignalError(f"{name}={text}: give a unit, e.g. '{text} {sig.display_unit}'")
+    try:
+        return parse_quantity(text, sig.unit)
+    except ValueError as exc:
+        raise SignalError(f"{name}={text}: {exc}") from None
+
+
+def parameter_overrides(plant_name: str, items: list[str] | None) -> dict[str, str]:
+    """``--set key=value`` pairs, with the same bare-number rule as :func:`signal_value`."""
+    raw = parse_assignments(items, "--set")
+    if not raw:
+        return {}
+    params = plants.default_parameters(plant_name)
+    out = {}
+    for k, v in raw.items():
+        spec = type(params).spec(k)
+        try:
+            float(v)
+            if spec.display_unit != spec.unit:
+                raise SignalError(f"--set {k}={v}: give a unit, e.g. '{v} {spec.display_unit}'")
+        except ValueError:
+            pass
+        out[k] = v
+    return out
+
+
+def load_plant(name: str, set_items: list[str] | None = None, params_file: str | None = None):
+    """Load a plant with ``--params FILE`` and ``--set key=value`` overrides."""
+    plant = plants.load(name, params_file) if params_file else plants.load(name)
+    overrides = parameter_overrides(name, set_items)
+    if overrides:
+        plant = plant.with_params(overrides)
+    return plant
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike, suffix: str = ""):
+    """Yield a temporary path beside ``path``; move it into place only on success."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or path.suffix,
+                               dir=path.parent)
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> None:
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+
+
+def print_table(rows: list[dict], columns: list[str], out=None) -> None:
+    """Plain aligned text table."""
+    import sys
+
+    out = out or sys.stdout
+    cells = [[str(r.get(c, "")) for c in columns] for r in rows]
+    widths = [max([len(c)] + [len(row[i]) for row in cells]) for i, c in enumerate(columns)]
+    out.write("  ".join(c.ljust(w) for c, w in zip(columns, widths)).rstrip() + "\n")
+    out.write("  ".join("-" * w for w in widths) + "\n")
+    for row in cells:
+        out.write("  ".join(v.ljust(w) for v, w in zip(row, widths)).rstrip() + "\n")
+
+
+def response_csv(plant, response) -> str:
+    """CSV text of a simulation: time, inputs, states, outputs in display units."""
+    buf = io.StringIO()
+    writer = csv.writer(buf)
+    columns = [("time", "s", response.time)]
+    for group, data in ((plant.inputs, response.inputs), (plant.states, response.states),
+                        (plant.outputs, response.outputs)):
+        for k, sig in enumerate(group):
+            columns.append((sig.name, sig.display_unit,
+                            [from_si(v, sig.unit, sig.display_unit) for v in data[k]]))
+    seen, header, series = set(), [], []
+    for name, unit, values in columns:
+        label = name if name not in seen else f"{name}_out"
+        seen.add(name)
+        header.append(f"{label} [{unit}]")
+        series.append(values)
+    writer.writerow(header)
+    for row in zip(*series):
+        writer.writerow([f"{v:.10g}" for v in row])
+    return buf.getvalue()
+
+
+def dump_json(obj) -> str:
+    return json.dumps(obj, indent=2, sort_keys=False)
