@@ -1,8 +1,13 @@
-"""The shipped plants. Each new plant adds one ``register`` call here."""
+"""The shipped plants. Each plant module exposes ``register_plants(register)``; a new
+plant module adds its name to :data:`PLANT_MODULES`."""
 
-from .ehsa import EhsaParameters, build_ehsa
+import importlib
+import importlib.util
+
 from .registry import register
 
-register("igv", "inlet guide vane EHSA (seed sec. 5)", EhsaParameters, build_ehsa, "igv.toml")
-register("pts", "power turbine stator EHSA (seed sec. 5)", EhsaParameters, build_ehsa,
-         "pts.toml")
+PLANT_MODULES = ["plants.ehsa", "plants.fcu", "plants.engine", "plants.turboshaft"]
+
+for _name in PLANT_MODULES:
+    if importlib.util.find_spec(_name) is not None:
+        importlib.import_module(_name).register_plants(register)

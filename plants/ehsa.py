@@ -296,3 +296,11 @@ def build_ehsa(params: EhsaParameters, name: str = "ehsa") -> Plant:
 
     b.hold_for_nominal(piston_position=mid)
     return b.build(rebuild=lambda prm: build_ehsa(prm, name))
+
+
+def register_plants(register) -> None:
+    """Register the two shipped EHSA parameter sets."""
+    register("igv", "inlet guide vane EHSA (seed sec. 5)", EhsaParameters, build_ehsa,
+             "igv.toml")
+    register("pts", "power turbine stator EHSA (seed sec. 5)", EhsaParameters, build_ehsa,
+             "pts.toml")
