@@ -40,7 +40,7 @@ from .model import ModelBuilder, Plant
 from .parameters import ParameterSet, parameter
 from .vanes import vane_angle_from_stroke
 
-__all__ = ["EhsaParameters", "build_ehsa"]
+__all__ = ["EhsaParameters", "build_ehsa", "ehsa_equations"]
 
 MM = "mm"
 
@@ -148,16 +148,33 @@ class EhsaParameters(ParameterSet):
 
 
 def build_ehsa(params: EhsaParameters, name: str = "ehsa") -> Plant:
-    """Assemble the EHSA plant from the element library.
+    """Assemble the stand-alone EHSA plant: inputs ``current`` [A], ``supply_pressure``
+    [Pa] and ``load_force`` [N] (positive aids extension); equations in
+    :func:`ehsa_equations`."""
+    b = ModelBuilder(name, params, "contactless-spool electrohydraulic servo actuator")
+    current = b.input("current", "A", "solenoid current i", nominal=params.null_current,
+                      scale=0.1, low=0.0, high=1.0)
+    supply = b.input("supply_pressure", "Pa", "supply pressure p1",
+                     nominal=params.supply_pressure, scale=1e6, display="bar", low=0.0)
+    load = b.input("load_force", "N", "external load force F_L (+ aids extension)",
+                   nominal=0.0, scale=100.0)
+    ehsa_equations(b, current, supply, load)
+    b.hold_for_nominal(piston_position=params.stroke / 2)
+    return b.build(rebuild=lambda prm: build_ehsa(prm, name))
+
+
+def ehsa_equations(b: ModelBuilder, current, p_s, load) -> dict:
+    """Declare the EHSA's states, right-hand sides and outputs on builder ``b``.
 
     States (10): solenoid force, core position and velocity, control pressure, spool
     position and velocity, chamber pressures A and B, piston position and velocity.
-    Inputs: ``current`` [A], ``supply_pressure`` [Pa], ``load_force`` [N] (positive aids
-    extension). Equations: ``docs/plants/ehsa.md``.
+    ``current``, ``p_s`` (supply pressure) and ``load`` are expressions: the
+    stand-alone plant passes its inputs, a coupled plant passes its own signals.
+    Returns the named expressions other subsystems may use (``piston_position``,
+    ``vane_angle``, ``supply_flow``). Equations: ``docs/plants/ehsa.md``.
     """
-    b = ModelBuilder(name, params, "contactless-spool electrohydraulic servo actuator")
     p = b.p
-    n = params  # numeric values, for nominal guesses and scales only
+    n = b.params  # numeric values, for nominal guesses and scales only
 
     mid = n.stroke / 2
     ratio_nom = n.spool_area_ratio * n.supply_pressure
@@ -178,13 +195,6 @@ def build_ehsa(params: EhsaParameters, name: str = "ehsa") -> Plant:
     y = b.state("piston_position", "m", "piston stroke y_EHSA (0 = retracted)",
                 scale=1e-2, nominal=mid, display=MM, low=0.0, high=n.stroke)
     v = b.state("piston_velocity", "m/s", "piston velocity", scale=0.1, display="mm/s")
-
-    current = b.input("current", "A", "solenoid current i", nominal=n.null_current,
-                      scale=0.1, low=0.0, high=1.0)
-    p_s = b.input("supply_pressure", "Pa", "supply pressure p1", nominal=n.supply_pressure,
-                  scale=1e6, display="bar", low=0.0)
-    load = b.input("load_force", "N", "external load force F_L (+ aids extension)",
-                   nominal=0.0, scale=100.0)
 
     p_t = p.tank_pressure
     rho, cd = p.density, p.discharge_coefficient
@@ -269,8 +279,8 @@ def build_ehsa(params: EhsaParameters, name: str = "ehsa") -> Plant:
     b.output("piston_velocity", "m/s", "piston velocity", v, scale=0.1, display="mm/s")
     b.output("lvdt_signal", "V", "LVDT output (eq 70 feedback signal)",
              p.lvdt_gain * (y - p.lvdt_null_position), scale=1.0)
-    b.output("vane_angle", "rad", "vane angle through the crank linkage",
-             vane_angle_from_stroke(y, p.stroke / 2, p.linkage_arm, p.vane_angle_mid),
+    vane_angle = vane_angle_from_stroke(y, p.stroke / 2, p.linkage_arm, p.vane_angle_mid)
+    b.output("vane_angle", "rad", "vane angle through the crank linkage", vane_angle,
              scale=0.1, display="deg")
     b.output("spool_position", "m", "spool displacement", x_s, scale=1e-4, display=MM)
     b.output("core_position", "m", "solenoid core displacement", x_c, scale=1e-4,
@@ -281,8 +291,9 @@ def build_ehsa(params: EhsaParameters, name: str = "ehsa") -> Plant:
              display="bar")
     b.output("load_pressure", "Pa", "force-equivalent load pressure (p_A A_A - p_B A_B)/A_A",
              (p_a * area_a - p_b * area_b) / area_a, scale=1e6, display="bar")
+    supply_flow = q_pa + q_pb + q_amp_in
     b.output("supply_flow", "m**3/s", "flow drawn from supply (lands, leakage, amplifier)",
-             q_pa + q_pb + q_amp_in, scale=1e-4, display="L/min")
+             supply_flow, scale=1e-4, display="L/min")
     b.output("return_flow", "m**3/s", "flow returned to tank (lands, leakage, nozzle)",
              q_at + q_bt + q_amp_out, scale=1e-4, display="L/min")
     b.output("chamber_a_inflow", "m**3/s", "flow into chamber A (P->A land and leak)",
@@ -294,8 +305,8 @@ def build_ehsa(params: EhsaParameters, name: str = "ehsa") -> Plant:
     b.output("chamber_b_outflow", "m**3/s", "flow out of chamber B (B->T)",
              q_bt, scale=1e-4, display="L/min")
 
-    b.hold_for_nominal(piston_position=mid)
-    return b.build(rebuild=lambda prm: build_ehsa(prm, name))
+    return {"piston_position": y, "vane_angle": vane_angle,
+            "supply_flow": supply_flow}
 
 
 def register_plants(register) -> None:

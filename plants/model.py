@@ -322,6 +322,13 @@ class Plant:
             raise SignalError(f"plant {self.name!r}: initial state {bad!r} is not finite")
         return x
 
+    @property
+    def held_states(self) -> dict[str, float]:
+        """States the plant holds for its nominal (and static) steady states, with their
+        values, e.g. ``{"piston_position": 0.03}`` for an integrating actuator: their own
+        equations are dropped, so a steady state exists at any input."""
+        return dict(self._hold)
+
     def nominal_state(self) -> np.ndarray:
         """The plant's nominal initial state: steady at nominal inputs, with the states
         named by the builder's ``hold_for_nominal`` held (e.g. the EHSA piston at
