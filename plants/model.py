@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from .errors import SignalError, TrimError
-from .parameters import ParameterSet
+from .parameters import CompositeParameters, ParameterSet
 
 __all__ = ["Signal", "ModelBuilder", "Plant"]
 
@@ -87,11 +87,17 @@ class ModelBuilder:
     >>> plant = b.build()
     """
 
-    def __init__(self, name: str, params: ParameterSet, description: str = ""):
+    def __init__(self, name: str, params: ParameterSet | CompositeParameters,
+                 description: str = ""):
         self.name = name
         self.description = description
         self.params = params
-        self.p, self._p_sym = type(params).symbolic()
+        if isinstance(params, CompositeParameters):
+            self.p, self._p_sym = params.symbolic()
+        else:
+            self.p, self._p_sym = type(params).symbolic()
+        self.prefix = ""
+        self._root = self
         self._states: list[tuple[Signal, ca.SX]] = []
         self._inputs: list[tuple[Signal, ca.SX]] = []
         self._outputs: list[tuple[Signal, ca.SX]] = []
@@ -99,9 +105,35 @@ class ModelBuilder:
         self._taken: dict[str, set[str]] = {"state": set(), "input": set(), "output": set()}
         self._hold: dict[str, float] = {}
 
+    def subsystem(self, part: str, prefix: str | None = None) -> ModelBuilder:
+        """A view of this builder for one part of a coupled plant.
+
+        Its ``p`` and ``params`` are those of the part ``part`` of this builder's
+        :class:`~plants.parameters.CompositeParameters`; every state, input and output it
+        declares is named ``<prefix>_<name>`` (prefix defaults to the part name), so one
+        subsystem's ``*_equations`` function can be used stand-alone and coupled alike.
+        """
+        root = self._root
+        if not isinstance(root.params, CompositeParameters) or part not in root.params.parts:
+            raise SignalError(f"subsystem: {part!r} is not a part of {root.name!r}'s parameters")
+        child = object.__new__(ModelBuilder)
+        child.name = root.name
+        child.description = root.description
+        child.params = root.params.parts[part]
+        child.p = getattr(root.p, part)
+        child._p_sym = root._p_sym
+        child.prefix = (prefix if prefix is not None else part) + "_"
+        child._root = root
+        return child
+
+    def _full(self, name: str) -> str:
+        return self.prefix + name
+
     def _signal(self, kind, name, unit, description, display, scale, nominal, low, high):
-        _check_name(name, self._taken[kind])
-        self._taken[kind].add(name)
+        root = self._root
+        name = self._full(name)
+        _check_name(name, root._taken[kind])
+        root._taken[kind].add(name)
         if not scale > 0:
             raise SignalError(f"{kind} {name!r}: scale must be > 0")
         return Signal(name, unit, description, display or unit, float(scale), float(nominal),
@@ -112,8 +144,8 @@ class ModelBuilder:
               high: float | None = None) -> ca.SX:
         """Declare a state; returns its symbol. ``nominal`` is the initial guess."""
         sig = self._signal("state", name, unit, description, display, scale, nominal, low, high)
-        sym = ca.SX.sym(name)
-        self._states.append((sig, sym))
+        sym = ca.SX.sym(sig.name)
+        self._root._states.append((sig, sym))
         return sym
 
     def input(self, name: str, unit: str, description: str, *, nominal: float, scale: float,
@@ -121,23 +153,24 @@ class ModelBuilder:
               high: float | None = None) -> ca.SX:
         """Declare an input; ``nominal`` is its value when a simulation does not give one."""
         sig = self._signal("input", name, unit, description, display, scale, nominal, low, high)
-        sym = ca.SX.sym(name)
-        self._inputs.append((sig, sym))
+        sym = ca.SX.sym(sig.name)
+        self._root._inputs.append((sig, sym))
         return sym
 
     def output(self, name: str, unit: str, description: str, expr, *, scale: float = 1.0,
                display: str | None = None) -> None:
         """Declare an output ``y = h(x, u, p)``."""
         sig = self._signal("output", name, unit, description, display, scale, 0.0, None, None)
-        self._outputs.append((sig, ca.SX(expr)))
+        self._root._outputs.append((sig, ca.SX(expr)))
 
     def set_rhs(self, state_name: str, expr) -> None:
         """Set ``d(state)/dt``."""
-        if state_name not in self._taken["state"]:
+        root, state_name = self._root, self._full(state_name)
+        if state_name not in root._taken["state"]:
             raise SignalError(f"set_rhs: unknown state {state_name!r}")
-        if state_name in self._rhs:
+        if state_name in root._rhs:
             raise SignalError(f"set_rhs: state {state_name!r} already has a right-hand side")
-        self._rhs[state_name] = ca.SX(expr)
+        root._rhs[state_name] = ca.SX(expr)
 
     def hold_for_nominal(self, **values: float) -> None:
         """States held at these values (SI) when the nominal initial state is solved.
@@ -146,13 +179,17 @@ class ModelBuilder:
         states held and their own equations dropped (e.g. an integrating piston held
         at mid-stroke).
         """
+        root = self._root
         for k, v in values.items():
-            if k not in self._taken["state"]:
+            k = self._full(k)
+            if k not in root._taken["state"]:
                 raise SignalError(f"hold_for_nominal: unknown state {k!r}")
-            self._hold[k] = float(v)
+            root._hold[k] = float(v)
 
     def build(self, rebuild: Callable[[ParameterSet], Plant] | None = None) -> Plant:
         """Freeze the declarations into a :class:`Plant`."""
+        if self._root is not self:
+            raise SignalError("build() is called on the coupled plant's builder, not a part")
         missing = [s.name for s, _ in self._states if s.name not in self._rhs]
         if missing:
             raise SignalError(f"{self.name}: state {missing[0]!r} has no right-hand side")
@@ -375,7 +412,7 @@ class Plant:
     def with_params(self, overrides: Mapping | ParameterSet) -> Plant:
         """The same plant with other parameter values (a new graph is not needed for
         numbers, but a new plant keeps provenance and nominal inputs consistent)."""
-        if isinstance(overrides, ParameterSet):
+        if isinstance(overrides, (ParameterSet, CompositeParameters)):
             params = overrides
         else:
             params = self.params.replace(overrides)

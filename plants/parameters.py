@@ -40,7 +40,15 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["parameter", "ParameterSpec", "ParameterSet", "PROVENANCES", "read_toml"]
+__all__ = [
+    "parameter",
+    "ParameterSpec",
+    "ParameterSet",
+    "CompositeParameters",
+    "PROVENANCES",
+    "read_toml",
+    "data_path",
+]
 
 PROVENANCES = ("seed", "public", "assumed", "derived", "calibrated", "user")
 
@@ -120,6 +128,13 @@ def parameter(
         high_open=high_open,
     )
     return field(metadata={"turboctl": spec})
+
+
+def data_path(file_name: str) -> Path:
+    """Path of a file shipped in ``plants/data``."""
+    from importlib import resources
+
+    return Path(str(resources.files("plants") / "data" / file_name))
 
 
 def read_toml(path: str | Path) -> dict:
@@ -284,6 +299,90 @@ class ParameterSet:
                     range=s.range_text(),
                 )
             )
+        return rows
+
+
+class CompositeParameters:
+    """The parameters of a coupled plant: one :class:`ParameterSet` per named part.
+
+    Subclasses set :attr:`PARTS`, ``part name -> (ParameterSet class, shipped file)``.
+    A TOML file for a composite has one table per part; each table overrides that part's
+    shipped set (``[fcu] pump_displacement = "2 cm^3"``). Keys elsewhere are addressed
+    as ``part.name`` (``replace({"igv.supply_pressure": "15 bar"})``).
+    """
+
+    PARTS: dict[str, tuple[type[ParameterSet], str]] = {}
+
+    def __init__(self, parts: Mapping[str, ParameterSet]):
+        missing = [k for k in self.PARTS if k not in parts]
+        if missing:
+            raise ParameterError(f"{type(self).__name__}: missing part {missing[0]!r}")
+        self.parts = {k: parts[k] for k in self.PARTS}
+
+    def __getattr__(self, name):
+        parts = self.__dict__.get("parts", {})
+        if name in parts:
+            return parts[name]
+        raise AttributeError(name)
+
+    @classmethod
+    def defaults(cls):
+        return cls({k: pcls.from_toml(data_path(f)) for k, (pcls, f) in cls.PARTS.items()})
+
+    @classmethod
+    def from_toml(cls, path: str | Path):
+        doc = read_toml(path)
+        unknown = set(doc) - set(cls.PARTS) - {"meta"}
+        if unknown:
+            raise ParameterError(f"{path}: unknown part {sorted(unknown)[0]!r}; parts: "
+                                 f"{', '.join(cls.PARTS)}")
+        base = cls.defaults()
+        return cls({k: base.parts[k].replace(doc.get(k, {}), source=f"{path} [{k}]")
+                    for k in cls.PARTS})
+
+    def _split_key(self, key: str) -> tuple[str, str]:
+        part, _, name = key.partition(".")
+        if not name or part not in self.parts:
+            raise ParameterError(f"parameter {key!r}: address a coupled plant's parameters as "
+                                 f"part.name with part one of {', '.join(self.parts)}")
+        return part, name
+
+    def spec(self, key: str) -> ParameterSpec:
+        part, name = self._split_key(key)
+        return type(self.parts[part]).spec(name)
+
+    def names(self) -> list[str]:
+        return [f"{k}.{n}" for k, pset in self.parts.items() for n in pset.names()]
+
+    def replace(self, overrides: Mapping | None = None, source: str = "<overrides>", **kw):
+        merged = dict(overrides or {})
+        merged.update(kw)
+        grouped: dict[str, dict] = {k: {} for k in self.parts}
+        for key, value in merged.items():
+            part, name = self._split_key(key)
+            grouped[part][name] = value
+        return type(self)({k: (pset.replace(grouped[k], source=source) if grouped[k] else pset)
+                           for k, pset in self.parts.items()})
+
+    def vector(self) -> np.ndarray:
+        return np.concatenate([pset.vector() for pset in self.parts.values()])
+
+    def symbolic(self):
+        """A namespace of symbolic parts and the stacked symbol vector."""
+        from types import SimpleNamespace
+
+        syms, vecs = {}, []
+        for k, pset in self.parts.items():
+            obj, vec = type(pset).symbolic()
+            syms[k] = obj
+            vecs.append(vec)
+        return SimpleNamespace(**syms), ca.vertcat(*vecs)
+
+    def table(self) -> list[dict]:
+        rows = []
+        for k, pset in self.parts.items():
+            for row in pset.table():
+                rows.append(dict(row, name=f"{k}.{row['name']}"))
         return rows
 
 

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 from .errors import ParameterError, UnknownPlantError
-from .parameters import ParameterSet, read_toml
+from .parameters import CompositeParameters, ParameterSet, data_path, read_toml
 
-__all__ = ["register", "load", "available", "default_parameters", "PlantEntry"]
+__all__ = ["register", "load", "available", "default_parameters", "PlantEntry", "data_path"]
 
 
 @dataclass(frozen=True)
@@ -19,7 +18,7 @@ class PlantEntry:
     description: str
     parameter_class: type[ParameterSet]
     builder: Callable[..., object]
-    data_file: str  # file name in plants/data
+    data_file: str | None  # file name in plants/data; None for a composite
 
 
 _REGISTRY: dict[str, PlantEntry] = {}
@@ -45,13 +44,11 @@ def available() -> list[str]:
     return sorted(_REGISTRY)
 
 
-def data_path(file_name: str) -> Path:
-    return Path(str(resources.files("plants") / "data" / file_name))
-
-
 def default_parameters(name: str) -> ParameterSet:
     """The shipped parameter set of a plant."""
     entry = _entry(name)
+    if issubclass(entry.parameter_class, CompositeParameters):
+        return entry.parameter_class.defaults()
     return entry.parameter_class.from_toml(data_path(entry.data_file))
 
 
@@ -79,7 +76,7 @@ def load(name: str, params: str | Path | Mapping | ParameterSet | None = None):
     base = default_parameters(name)
     if params is None:
         chosen = base
-    elif isinstance(params, ParameterSet):
+    elif isinstance(params, (ParameterSet, CompositeParameters)):
         if not isinstance(params, entry.parameter_class):
             raise ParameterError(
                 f"plant {name!r} takes {entry.parameter_class.__name__}, "
@@ -88,6 +85,8 @@ def load(name: str, params: str | Path | Mapping | ParameterSet | None = None):
         chosen = params
     elif isinstance(params, Mapping):
         chosen = base.replace(params, source="<overrides>")
+    elif isinstance(params, (str, Path)) and isinstance(base, CompositeParameters):
+        chosen = type(base).from_toml(params)
     elif isinstance(params, (str, Path)):
         doc = read_toml(params)
         table = doc.get("parameters", {k: v for k, v in doc.items() if k != "meta"})
