@@ -10,4 +10,6 @@ PLANT_MODULES = ["plants.ehsa", "plants.fcu", "plants.engine", "plants.turboshaf
 
 for _name in PLANT_MODULES:
     if importlib.util.find_spec(_name) is not None:
-        importlib.import_module(_name).register_plants(register)
+        _module = importlib.import_module(_name)
+        if hasattr(_module, "register_plants"):
+            _module.register_plants(register)

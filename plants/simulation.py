@@ -72,15 +72,43 @@ def _scalar(name: str, value) -> float:
             from None
 
 
-def _integrator(plant, tgrid: np.ndarray, rtol: float, atol: float, max_steps: int):
+_CACHE_SIZE = 8
+
+
+def _integrator(plant, tgrid: np.ndarray, rtol: float, atol: float, max_steps: int,
+                constant_inputs: bool = False):
+    """A CVODES integrator over ``tgrid``, cached on the plant.
+
+    With ``constant_inputs`` the inputs enter as parameters, so CVODES steps freely across
+    the output grid and interpolates there; otherwise they are piecewise-constant controls
+    and CVODES restarts at every sample.
+    """
+    key = (tgrid.tobytes(), rtol, atol, max_steps, constant_inputs)
+    cache = plant.__dict__.setdefault("_integrators", {})
+    if key in cache:
+        return cache[key]
     scale = ca.DM(plant.state_scales())
     z = ca.SX.sym("z", plant.nstates)
     ode = ca.substitute(plant.f, plant.x, z * scale) / scale
-    dae = {"x": z, "u": plant.u, "p": plant.p, "ode": ode}
+    if constant_inputs:
+        dae = {"x": z, "p": ca.vertcat(plant.u, plant.p), "ode": ode}
+    else:
+        dae = {"x": z, "u": plant.u, "p": plant.p, "ode": ode}
     opts = {"abstol": atol, "reltol": rtol, "max_num_steps": max_steps,
             "show_eval_warnings": False}
-    return ca.integrator(f"{plant.name}_sim", "cvodes", dae, float(tgrid[0]),
-                         [float(tk) for tk in tgrid[1:]], opts)
+    integ = ca.integrator(f"{plant.name}_sim", "cvodes", dae, float(tgrid[0]),
+                          [float(tk) for tk in tgrid[1:]], opts)
+    if len(cache) >= _CACHE_SIZE:
+        cache.pop(next(iter(cache)))
+    cache[key] = integ
+    return integ
+
+
+def _output_map(plant, n: int):
+    cache = plant.__dict__.setdefault("_output_maps", {})
+    if n not in cache:
+        cache[n] = plant.h_function.map(n)
+    return cache[n]
 
 
 def simulate(plant, t, inputs=None, x0=None, *, rtol=1e-6, atol=1e-8, max_steps=200000):
@@ -97,17 +125,20 @@ def simulate(plant, t, inputs=None, x0=None, *, rtol=1e-6, atol=1e-8, max_steps=
     scale = plant.state_scales()
     p = plant.parameter_vector
 
-    integ = _integrator(plant, t, rtol, atol, max_steps)
+    constant = bool(np.all(u_samples == u_samples[:, :1]))
+    integ = _integrator(plant, t, rtol, atol, max_steps, constant)
     try:
-        res = integ(x0=x_init / scale, p=p, u=u_mid)
-        z = np.asarray(res["xf"])
+        if constant:
+            res = integ(x0=x_init / scale, p=np.concatenate([u_samples[:, 0], p]))
+        else:
+            res = integ(x0=x_init / scale, p=p, u=u_mid)
+        z = np.asarray(res["xf"]).reshape(plant.nstates, t.size - 1)
     except RuntimeError:
         z = None
     if z is None or not np.all(np.isfinite(z)):
         _raise_failure(plant, t, x_init, u_mid, p, rtol, atol, max_steps)
     x = np.hstack([x_init[:, None], z * scale[:, None]])
-    hmap = plant.h_function.map(t.size)
-    y = np.asarray(hmap(x, u_samples, np.repeat(p[:, None], t.size, axis=1)))
+    y = np.asarray(_output_map(plant, t.size)(x, u_samples, np.repeat(p[:, None], t.size, axis=1)))
     if not np.all(np.isfinite(y)):
         k = int(np.flatnonzero(~np.all(np.isfinite(y), axis=0))[0])
         bad = plant.output_names[int(np.flatnonzero(~np.isfinite(y[:, k]))[0])]

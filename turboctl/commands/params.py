@@ -17,6 +17,8 @@ def register(sub):
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a parameter, e.g. --set 'supply_pressure=15 bar'")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    p.add_argument("--markdown", action="store_true",
+                   help="print the Markdown table used in docs/plants/*.md")
     p.set_defaults(func=run)
 
 
@@ -26,7 +28,22 @@ def run(args):
     if args.json:
         print(dump_json(rows))
         return 0
+    if args.markdown:
+        print(markdown_table(rows), end="")
+        return 0
     for r in rows:
         r["value"] = format_value(r["value"])
     print_table(rows, ["name", "value", "unit", "provenance", "description"])
     return 0
+
+
+def markdown_table(rows: list[dict]) -> str:
+    """The parameter table of a plant's reference page, generated from the declaration
+    and the shipped file so that the documentation cannot drift from the code."""
+    lines = ["| name | value | unit | range (SI) | provenance | description; source |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        source = f"; {r['source']}" if r["source"] else ""
+        lines.append(f"| `{r['name']}` | {format_value(r['value'])} | {r['unit']} | "
+                     f"{r['range']} | {r['provenance']} | {r['description']}{source} |")
+    return "\n".join(lines) + "\n"

@@ -42,10 +42,10 @@ def run(args):
     plant = load_plant(args.plant, args.set, args.params)
     if not args.duration > 0 or args.samples < 2:
         raise SignalError("--duration must be > 0 and --samples >= 2")
-    inputs = {k: signal_value(plant, k, v) for k, v in
-              parse_assignments(args.input, "--input").items()}
-    for k in inputs:
+    given = parse_assignments(args.input, "--input")
+    for k in given:
         plant.input_index(k)
+    inputs = {k: signal_value(plant, k, v) for k, v in given.items()}
     t = np.linspace(0.0, args.duration, args.samples)
     names = args.output or plant.output_names[:3]
     for n in names:
