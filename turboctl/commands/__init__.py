@@ -3,4 +3,4 @@
 A new command adds its module name to :data:`COMMANDS`.
 """
 
-COMMANDS = ["params", "simulate"]
+COMMANDS = ["params", "simulate", "report"]

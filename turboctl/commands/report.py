@@ -1,0 +1,42 @@
+"""turboctl report --out DIR: the whole validation as one self-contained HTML report."""
+
+from __future__ import annotations
+
+import sys
+
+from validation.report_content import build_sections, report_parts
+
+from ..progress import ProgressBar
+from ..report import summary, write_report
+
+
+def register(sub):
+    p = sub.add_parser(
+        "report", help="validate every design on the nonlinear plants and write the report",
+        description="Compute every check (loop designs, nonlinear validation, engine "
+        "studies, seed reproduction) on the shipped defaults and write DIR/index.html "
+        "(figures embedded), DIR/summary.json and DIR/data/**.csv. The folder appears whole "
+        "or not at all. Exit status 1 if any check fails, unless --allow-fail.")
+    p.add_argument("--out", default="report", metavar="DIR", help="output folder (default: "
+                   "./report)")
+    p.add_argument("--quick", action="store_true", help="coarse grids, fewer cases")
+    p.add_argument("--allow-fail", action="store_true",
+                   help="exit 0 even when checks fail")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    bar = ProgressBar(len(report_parts()) + 1, "report")
+    sections = build_sections(args.quick, progress=bar)
+    out = write_report(sections, args.out, title="turboctl validation report")
+    bar("written")
+    summ = summary(sections)
+    verdict = ("all checks passed" if summ["passed"]
+               else f"{summ['n_failed']} of {summ['n_checks']} checks FAILED")
+    print(f"report: {out / 'index.html'}  ({verdict})")
+    for group, g in summ["groups"].items():
+        for c in g["checks"]:
+            if not c["passed"]:
+                print(f"  FAIL [{group}] {c['name']}: {c['value']} {c['unit']} "
+                      f"(limit {c['relation']} {c['limit']}) {c['detail']}", file=sys.stderr)
+    return 0 if (summ["passed"] or args.allow_fail) else 1
