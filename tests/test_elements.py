@@ -78,14 +78,16 @@ def test_seat_force_is_zero_inside_the_stroke(x, v):
 @given(st.floats(min_value=1e-7, max_value=0.05), contact_v)
 def test_seat_force_restores_outside_the_stroke(penetration, v):
     k, c = 1e8, 1e4
-    upper = float(end_stop_force(0.05 + penetration, v, 0.05, k, c, "upper"))
-    lower = float(end_stop_force(-0.05 - penetration, v, -0.05, k, c, "lower"))
-    assert upper <= 0.0 and lower >= 0.0  # never pulls the body further out
+    x_up, x_low = 0.05 + penetration, -0.05 - penetration
+    upper = float(end_stop_force(x_up, v, 0.05, k, c, "upper"))
+    lower = float(end_stop_force(x_low, v, -0.05, k, c, "lower"))
+    assert upper < 0.0 or (v < 0 and upper == 0.0)  # pushes back unless leaving fast
+    assert lower > 0.0 or (v > 0 and lower == 0.0)
     # at rest, or moving further out, the force pushes back with at least k * penetration
     if v >= 0:
-        assert upper <= -k * penetration * (1 - 1e-12)
+        assert upper <= -k * (x_up - 0.05) * (1 - 1e-12)
     if v <= 0:
-        assert lower >= k * penetration * (1 - 1e-12)
+        assert lower >= k * (-0.05 - x_low) * (1 - 1e-12)
 
 
 @given(st.floats(min_value=-1e-3, max_value=1e-3))
