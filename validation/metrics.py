@@ -8,23 +8,21 @@ import numpy as np
 __all__ = ["overshoot_duration", "travel_time", "peak_speed"]
 
 
-def overshoot_duration(t, y, final: float | None = None, band: float = 0.0) -> float:
-    """Total time [s] a response spends above its final value (plus ``band``, a fraction
-    of the step size) after first crossing it; 0 when it never overshoots.
-
-    ``final`` defaults to the last sample. The step size is ``final - y[0]``.
-    """
+def overshoot_duration(t, y, final: float | None = None) -> float:
+    """Duration [s] of the first overshoot of a rising step response: from the first
+    instant ``y`` exceeds its final value to the first instant after that at which it is
+    back below it (seed Fig 10's "overshoot of about 2 ms duration"); 0 when it never
+    exceeds it. ``final`` defaults to the last sample."""
     t, y = np.asarray(t, float), np.asarray(y, float)
     final = float(y[-1]) if final is None else float(final)
-    step = final - float(y[0])
-    if step == 0:
+    above = y > final
+    if not above.any():
         return 0.0
-    above = (y - final) * np.sign(step) > abs(step) * band
-    if not np.any(above):
-        return 0.0
-    dt = np.diff(t)
-    # count each interval by the fraction of its ends that are above (trapezoid of the mask)
-    return float(np.sum(dt * 0.5 * (above[1:].astype(float) + above[:-1].astype(float))))
+    up = int(np.argmax(above))
+    down = np.flatnonzero(~above[up:])
+    if down.size == 0:
+        return float(t[-1] - t[up])
+    return float(t[up + down[0]] - t[up])
 
 
 def travel_time(t, y, target: float) -> float:

@@ -22,9 +22,16 @@ def _seed_part(quick: bool) -> list[Section]:
                     "paper's figures, each with its claim checked.", subsections=seed)]
 
 
+def _loops_part(quick: bool) -> list[Section]:
+    from .loop_validation import loop_sections
+
+    return loop_sections(quick)
+
+
 def report_parts() -> list[tuple[str, str, Callable[[bool], list[Section]]]]:
     """The report's parts, in order."""
-    return [("seed", "seed reproduction", _seed_part)]
+    return [("loops", "position loops", _loops_part),
+            ("seed", "seed reproduction", _seed_part)]
 
 
 def build_sections(quick: bool = False, progress=None) -> list[Section]:

@@ -10,7 +10,11 @@ from .chamber import chamber_pressure_rate, chamber_volume
 from .contact import end_stop_force
 from .leakage import annular_leakage, laminar_leakage
 from .mechanics import mass_spring_damper_acceleration, spring_force
+from .metering import contoured_metering_area
 from .orifice import orifice_flow, transition_pressure
+from .poppet import conical_poppet_area
+from .pump import fixed_displacement_pump_flow
+from .relief import relief_valve_area
 from .smooth import smooth_abs, smooth_positive
 from .solenoid import first_order_lag_rate, proportional_solenoid_force
 from .spool import four_way_land_areas, land_area
@@ -19,8 +23,11 @@ __all__ = [
     "annular_leakage",
     "chamber_pressure_rate",
     "chamber_volume",
+    "conical_poppet_area",
+    "contoured_metering_area",
     "end_stop_force",
     "first_order_lag_rate",
+    "fixed_displacement_pump_flow",
     "four_way_land_areas",
     "hydraulic_amplifier_flows",
     "laminar_leakage",
@@ -29,6 +36,7 @@ __all__ = [
     "nozzle_null_gap",
     "orifice_flow",
     "proportional_solenoid_force",
+    "relief_valve_area",
     "smooth_abs",
     "smooth_positive",
     "spring_force",
