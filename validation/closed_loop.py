@@ -175,13 +175,14 @@ def simulate_sampled_loop(plant, block, loop, duration: float, reference, *, x0=
 def step_metrics(t, y, y0: float, y_final_target: float, settling_band: float = 0.02) -> dict:
     """Rise time (10-90 %), overshoot [%], settling time (band of the step) and the
     steady-state error [% of the step] of a step response from ``y0`` toward
-    ``y_final_target``."""
+    ``y_final_target``; the response's final value is its last sample, so the record
+    must be long enough to settle."""
     t, y = np.asarray(t, float), np.asarray(y, float)
     step = y_final_target - y0
     if step == 0:
         raise ValueError("step_metrics: zero step")
     s = (y - y0) / step
-    final = float(np.mean(s[-max(3, len(s) // 20):]))
+    final = float(s[-1])
     def first(level):
         idx = np.flatnonzero(s >= level * final)
         return float(t[idx[0]]) if idx.size else float("inf")
