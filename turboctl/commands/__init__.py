@@ -3,4 +3,5 @@
 A new command adds its module name to :data:`COMMANDS`.
 """
 
-COMMANDS = ["params", "simulate", "report"]
+COMMANDS = ["params", "simulate", "report", "trim", "linearize", "bode", "step", "static",
+            "design", "schedule", "compare", "fit"]

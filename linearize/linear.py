@@ -1,0 +1,310 @@
+"""Exact linearization: A, B, C, D from the symbolic Jacobians of ``f`` and ``h``.
+
+The Jacobians are CasADi's algorithmic derivatives of the plant's one graph, so they are
+exact to rounding (python-control's ``linearize`` is a forward difference with a fixed
+absolute step, which on a hydraulic model mixes 1e7 Pa with 1e-4 m). The result is a
+``control.StateSpace`` with the plant's signal names.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import casadi as ca
+import control
+import numpy as np
+
+from plants.errors import LinearizationError, SignalError
+
+from .operating_point import OperatingPoint
+from .trim import _plant_cache
+
+__all__ = ["linearize", "jacobians", "remove_states", "minimal_realization",
+           "scaled_system"]
+
+
+def _jacobian_function(plant) -> ca.Function:
+    cache = _plant_cache(plant)
+    fn = cache.get("jacobians")
+    if fn is None:
+        x, u, p = plant.x, plant.u, plant.p
+        fn = ca.Function("abcd", [x, u, p],
+                         [ca.jacobian(plant.f, x), ca.jacobian(plant.f, u),
+                          ca.jacobian(plant.h, x), ca.jacobian(plant.h, u)],
+                         ["x", "u", "p"], ["A", "B", "C", "D"])
+        cache["jacobians"] = fn
+    return fn
+
+
+def _point(plant, op) -> tuple[np.ndarray, np.ndarray]:
+    if op is None:
+        from .trim import nominal_operating_point
+
+        op = nominal_operating_point(plant)
+    if isinstance(op, OperatingPoint) and op.plant != plant.name:
+        raise LinearizationError(f"operating point of plant {op.plant!r} given for plant "
+                                 f"{plant.name!r}")
+    if hasattr(op, "states") and hasattr(op, "inputs"):
+        x, u = op.states, op.inputs
+    else:
+        try:
+            x, u = op
+        except (TypeError, ValueError):
+            raise LinearizationError("the operating point must be an OperatingPoint or an "
+                                     "(x, u) pair") from None
+    x = np.asarray(x, dtype=float).ravel()
+    u = np.asarray(u, dtype=float).ravel()
+    if x.shape != (plant.nstates,) or u.shape != (plant.ninputs,):
+        raise LinearizationError(f"plant {plant.name!r}: the operating point has {x.size} "
+                                 f"states and {u.size} inputs, expected {plant.nstates} and "
+                                 f"{plant.ninputs}")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(u))):
+        raise LinearizationError(f"plant {plant.name!r}: the operating point is not finite")
+    return x, u
+
+
+def jacobians(plant, op=None, p=None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Dense ``A, B, C, D`` of ``plant`` at ``op`` (OperatingPoint or ``(x, u)``)."""
+    x, u = _point(plant, op)
+    p = plant.parameter_vector if p is None else p
+    out = _jacobian_function(plant)(x, u, p)
+    mats = tuple(np.array(m.full()) for m in out)
+    for name, m in zip("ABCD", mats):
+        if not np.all(np.isfinite(m)):
+            raise LinearizationError(f"plant {plant.name!r}: the Jacobian {name} is not finite "
+                                     f"at this operating point")
+    return mats
+
+
+def _indices(names: Sequence[str], chosen, kind: str, plant_name: str) -> list[int]:
+    if chosen is None:
+        return list(range(len(names)))
+    if isinstance(chosen, str):
+        chosen = [chosen]
+    out = []
+    for n in chosen:
+        if n not in names:
+            import difflib
+
+            close = difflib.get_close_matches(n, names, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            raise SignalError(f"plant {plant_name!r} has no {kind} {n!r}{hint}")
+        out.append(list(names).index(n))
+    return out
+
+
+def linearize(plant, op=None, inputs: Iterable[str] | None = None,
+              outputs: Iterable[str] | None = None, remove_states: Iterable[str] | None = None,
+              minimal: bool = False, reduce=None, *, remove_method: str = "residualize"):
+    """Exact linearization of ``plant`` at ``op``.
+
+    Parameters
+    ----------
+    plant : plants.model.Plant
+    op : OperatingPoint or (x, u), optional
+        Default: :func:`linearize.nominal_operating_point`.
+    inputs, outputs : iterable of str, optional
+        Signals to keep (default: all, in plant order; the given order otherwise).
+    remove_states : iterable of str, optional
+        States to eliminate: ``remove_method="residualize"`` (default: singular
+        perturbation, their derivatives set to zero, so the DC gain is kept; for fast
+        modes) or ``"truncate"`` (rows and columns deleted).
+    minimal : bool
+        Remove states that the chosen inputs cannot reach or the chosen outputs cannot see
+        (first structurally, keeping names, then numerically on the scaled model).
+    reduce : dict or linearize.reduction.ReductionSpec, optional
+        Balanced reduction, e.g. ``{"frequency": 2*pi*50, "tolerance": 0.01}`` (the
+        smallest order whose relative frequency-response error stays below ``tolerance``
+        up to ``frequency`` [rad/s]) or ``{"order": 4}``. The achieved error is in
+        ``sys.reduction`` (a :class:`~linearize.reduction.ReductionReport`).
+
+    Returns
+    -------
+    control.StateSpace
+        Named states, inputs and outputs (``name`` = plant name).
+
+    Raises
+    ------
+    LinearizationError, SignalError
+    """
+    A, B, C, D = jacobians(plant, op)
+    iu = _indices(plant.input_names, inputs, "input", plant.name)
+    iy = _indices(plant.output_names, outputs, "output", plant.name)
+    B, D = B[:, iu], D[np.ix_(iy, iu)]
+    C = C[iy, :]
+    sys = control.ss(A, B, C, D, states=list(plant.state_names),
+                     inputs=[plant.input_names[i] for i in iu],
+                     outputs=[plant.output_names[i] for i in iy], name=plant.name)
+    scales = plant.state_scales()
+    if remove_states:
+        sys, scales = remove_states_from(sys, list(remove_states), remove_method, scales)
+    if minimal:
+        sys = minimal_realization(sys, scales)
+        scales = _scales_for(sys, plant)
+    if reduce is not None:
+        from .reduction import reduce_model
+
+        rep = reduce_model(sys, scales=scales, input_scales=plant.input_scales()[iu],
+                           output_scales=plant.output_scales()[iy], **_reduce_args(reduce))
+        sys = rep.system
+        sys.reduction = rep
+    return sys
+
+
+def _reduce_args(reduce) -> dict:
+    if isinstance(reduce, dict):
+        return dict(reduce)
+    if hasattr(reduce, "_asdict"):
+        return reduce._asdict()
+    if isinstance(reduce, int):
+        return {"order": reduce}
+    raise LinearizationError(f"reduce must be a dict like {{'frequency': w, 'tolerance': "
+                             f"0.01}} or an order, not {reduce!r}")
+
+
+def _scales_for(sys, plant) -> np.ndarray:
+    names = list(sys.state_labels)
+    out = []
+    for n in names:
+        out.append(plant.states[plant.state_index(n)].scale if n in plant.state_names else 1.0)
+    return np.array(out)
+
+
+def remove_states_from(sys, names: list[str], method: str = "residualize",
+                       scales: np.ndarray | None = None):
+    """Eliminate the named states of a named ``StateSpace``; returns (system, scales)."""
+    labels = list(sys.state_labels)
+    for n in names:
+        if n not in labels:
+            raise SignalError(f"remove_states: {n!r} is not a state of {sys.name!r}; states: "
+                              f"{', '.join(labels)}")
+    if method not in ("residualize", "truncate"):
+        raise LinearizationError(f"remove_method {method!r}: use 'residualize' or 'truncate'")
+    r = [labels.index(n) for n in names]
+    k = [i for i in range(len(labels)) if i not in r]
+    A, B, C, D = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    scales = np.ones(len(labels)) if scales is None else np.asarray(scales, dtype=float)
+    if method == "truncate":
+        Ar, Br, Cr, Dr = A[np.ix_(k, k)], B[k], C[:, k], D
+    else:
+        a22 = A[np.ix_(r, r)]
+        try:
+            # scaled solve: the removed block may mix 1e6 Pa with 1e-4 m
+            s = scales[r]
+            a22s = a22 * s[None, :] / s[:, None]
+            inv = np.linalg.solve(a22s, np.eye(len(r)))
+            if not np.all(np.isfinite(inv)) or np.linalg.cond(a22s) > 1e14:
+                raise np.linalg.LinAlgError
+            a22_inv = inv * s[:, None] / s[None, :]
+        except np.linalg.LinAlgError:
+            raise LinearizationError(
+                f"remove_states: the block of {', '.join(names)} is singular (an integrator "
+                f"or a conserved quantity), so it cannot be residualized; use "
+                f"remove_method='truncate'") from None
+        a12, a21 = A[np.ix_(k, r)], A[np.ix_(r, k)]
+        Ar = A[np.ix_(k, k)] - a12 @ a22_inv @ a21
+        Br = B[k] - a12 @ a22_inv @ B[r]
+        Cr = C[:, k] - C[:, r] @ a22_inv @ a21
+        Dr = D - C[:, r] @ a22_inv @ B[r]
+    out = control.ss(Ar, Br, Cr, Dr, states=[labels[i] for i in k],
+                     inputs=list(sys.input_labels), outputs=list(sys.output_labels),
+                     name=sys.name)
+    return out, scales[k]
+
+
+# keep the documented name
+remove_states = remove_states_from
+
+
+def scaled_system(sys, scales, input_scales=None, output_scales=None):
+    """The model in scaled coordinates ``z = x / scale`` (and scaled inputs/outputs)."""
+    s = np.asarray(scales, dtype=float)
+    su = np.ones(sys.ninputs) if input_scales is None else np.asarray(input_scales, float)
+    sy = np.ones(sys.noutputs) if output_scales is None else np.asarray(output_scales, float)
+    A = np.asarray(sys.A) * s[None, :] / s[:, None]
+    B = np.asarray(sys.B) * su[None, :] / s[:, None]
+    C = np.asarray(sys.C) * s[None, :] / sy[:, None]
+    D = np.asarray(sys.D) * su[None, :] / sy[:, None]
+    return A, B, C, D
+
+
+def minimal_realization(sys, scales=None, tol: float = 1e-9):
+    """Remove unreachable and unobservable states.
+
+    First structurally, on the pattern of the state-scaled A, B, C with entries below
+    ``tol`` times the largest taken as zero (the states keep their names), then
+    numerically by a staircase (Kalman) decomposition of the state-scaled model; only if
+    that removes more are the remaining states combinations, named ``x0, x1, ...``.
+    """
+    labels = list(sys.state_labels)
+    n = len(labels)
+    if n == 0:
+        return sys
+    scales = np.ones(n) if scales is None else np.asarray(scales, dtype=float)
+    # couplings below tol of the largest entry of the scaled model count as absent
+    A, B, C, _ = scaled_system(sys, scales)
+    big = max(np.max(np.abs(A)), np.max(np.abs(B)) if B.size else 0.0,
+              np.max(np.abs(C)) if C.size else 0.0)
+    cut = tol * big
+    reach = _closure(np.abs(A) > cut, np.any(np.abs(B) > cut, axis=1))
+    see = _closure((np.abs(A) > cut).T, np.any(np.abs(C) > cut, axis=0))
+    keep = [i for i in range(n) if reach[i] and see[i]]
+    if len(keep) < n:
+        sys, scales = remove_states_from(sys, [labels[i] for i in range(n) if i not in keep],
+                                         "truncate", scales)
+    if sys.nstates == 0:
+        return sys
+    As, Bs, Cs, Ds = scaled_system(sys, scales)
+    Ar, Br, Cr = _kalman_minimal(As, Bs, Cs, tol)
+    if Ar.shape[0] == sys.nstates:
+        return sys
+    return control.ss(Ar, Br, Cr, Ds, states=[f"x{i}" for i in range(Ar.shape[0])],
+                      inputs=list(sys.input_labels), outputs=list(sys.output_labels),
+                      name=sys.name)
+
+
+def _closure(adj: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """States reachable from ``start`` along ``adj[i, j]`` meaning j drives i."""
+    seen = start.copy()
+    frontier = start.copy()
+    while frontier.any():
+        new = np.any(adj[:, frontier], axis=1) & ~seen
+        seen |= new
+        frontier = new
+    return seen
+
+
+def _kalman_minimal(A, B, C, tol):
+    """Controllable then observable part by orthogonal staircase (SVD of the Krylov
+    blocks, relative tolerance ``tol``)."""
+    A, B, C = _reachable(A, B, C, tol)
+    At, Ct, Bt = _reachable(A.T, C.T, B.T, tol)
+    return At.T, Bt.T, Ct.T
+
+
+def _reachable(A, B, C, tol):
+    """Orthonormal basis of the reachable subspace by block Arnoldi: each new block
+    ``A @ v`` is orthogonalized against the basis, and its directions count when their
+    singular values exceed ``tol`` times the block's norm before orthogonalization."""
+    n = A.shape[0]
+    if n == 0:
+        return A, B, C
+    basis = np.zeros((n, 0))
+    block = B
+    for _ in range(n + 1):
+        ref = np.linalg.norm(block)
+        if ref == 0.0:
+            break
+        for _ in range(2):  # re-orthogonalize once
+            block = block - basis @ (basis.T @ block)
+        u, sv, _ = np.linalg.svd(block, full_matrices=False)
+        rank = int(np.sum(sv > tol * ref))
+        if rank == 0:
+            break
+        new = u[:, :rank]
+        basis = np.hstack([basis, new])
+        if basis.shape[1] >= n:
+            break
+        block = A @ new
+    q = basis
+    return q.T @ A @ q, q.T @ B, C @ q

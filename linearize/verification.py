@@ -1,0 +1,131 @@
+"""Checks of a linearization against the nonlinear plant it came from.
+
+- :func:`finite_difference_jacobians`: central differences with a step per variable
+  relative to its signal scale (the check of the exact Jacobians).
+- :func:`step_comparison`: a small input step on the linear model against the nonlinear
+  simulation from the same operating point. The nonlinear response is taken relative to
+  the unperturbed nonlinear run from that point, so the check also holds at a point that
+  is steady only with held states (an EHSA piston moving at constant speed).
+
+The frequency-domain check is :func:`validation.frequency_response.sinestream`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from .linear import _point, linearize
+
+__all__ = ["finite_difference_jacobians", "step_comparison", "StepComparison",
+           "jacobian_error"]
+
+
+def finite_difference_jacobians(plant, op, relative_step: float = 1e-6):
+    """A, B, C, D by central differences; the step of each variable is
+    ``relative_step`` times its signal scale."""
+    x, u = _point(plant, op)
+    sx, su = plant.state_scales(), plant.input_scales()
+    nx, nu = x.size, u.size
+    A, C = np.empty((nx, nx)), np.empty((plant.noutputs, nx))
+    B, D = np.empty((nx, nu)), np.empty((plant.noutputs, nu))
+    for j in range(nx):
+        h = relative_step * sx[j]
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        A[:, j] = (plant.rhs(xp, u) - plant.rhs(xm, u)) / (2 * h)
+        C[:, j] = (plant.output(xp, u) - plant.output(xm, u)) / (2 * h)
+    for j in range(nu):
+        h = relative_step * su[j]
+        up, um = u.copy(), u.copy()
+        up[j] += h
+        um[j] -= h
+        B[:, j] = (plant.rhs(x, up) - plant.rhs(x, um)) / (2 * h)
+        D[:, j] = (plant.output(x, up) - plant.output(x, um)) / (2 * h)
+    return A, B, C, D
+
+
+def jacobian_error(plant, reference, other) -> float:
+    """Largest error of ``other`` (A, B, C, D) against ``reference``, each entry scaled
+    to the plant's signal scales (``J_ij * scale_j / scale_i``) and divided by the
+    largest scaled entry of its row (so that tiny couplings do not dominate)."""
+    sx, su, sy = plant.state_scales(), plant.input_scales(), plant.output_scales()
+    worst = 0.0
+    for ref, oth, row, col in ((reference[0], other[0], sx, sx), (reference[1], other[1], sx, su),
+                               (reference[2], other[2], sy, sx), (reference[3], other[3], sy, su)):
+        r = np.asarray(ref) * col[None, :] / row[:, None]
+        o = np.asarray(oth) * col[None, :] / row[:, None]
+        rownorm = np.max(np.abs(r), axis=1, keepdims=True)
+        rownorm = np.where(rownorm > 0, rownorm, 1.0)
+        if r.size:
+            worst = max(worst, float(np.max(np.abs(o - r) / rownorm)))
+    return worst
+
+
+@dataclass(frozen=True)
+class StepComparison:
+    """Linear against nonlinear step response.
+
+    Attributes
+    ----------
+    time : ndarray [s]
+    input : str
+    amplitude : float
+        Step size (SI).
+    output_names : tuple of str
+    linear, nonlinear : ndarray (n_outputs, n_time)
+        Responses relative to the operating point (nonlinear: relative to the unperturbed
+        nonlinear run).
+    """
+
+    time: np.ndarray
+    input: str
+    amplitude: float
+    output_names: tuple[str, ...]
+    linear: np.ndarray
+    nonlinear: np.ndarray
+
+    def errors(self) -> dict[str, float]:
+        """Normalised error of each output: ``max |nonlinear - linear| / max |linear|``."""
+        out = {}
+        for k, n in enumerate(self.output_names):
+            peak = float(np.max(np.abs(self.linear[k])))
+            diff = float(np.max(np.abs(self.nonlinear[k] - self.linear[k])))
+            out[n] = diff / peak if peak > 0 else (0.0 if diff == 0 else np.inf)
+        return out
+
+    @property
+    def max_error(self) -> float:
+        return max(self.errors().values())
+
+
+def step_comparison(plant, op, input_name: str, amplitude: float | None = None,
+                    duration: float = 0.1, outputs=None, samples: int = 401,
+                    rtol: float = 1e-9, atol: float = 1e-10) -> StepComparison:
+    """Step ``input_name`` by ``amplitude`` (default 1 % of ``max(|u0|, scale)``) on the
+    exact linearization and on the nonlinear plant, both from ``op``."""
+    k = plant.input_index(input_name)
+    names = tuple(outputs) if outputs is not None else tuple(plant.output_names)
+    idx = [plant.output_index(n) for n in names]
+    x0, u0 = _point(plant, op)
+    if amplitude is None:
+        amplitude = 0.01 * max(abs(u0[k]), plant.inputs[k].scale)
+    t = np.linspace(0.0, duration, samples)
+    sys = linearize(plant, (x0, u0), inputs=[input_name], outputs=list(names))
+    lin = control.forced_response(sys, t, np.full(t.size, amplitude))
+    y_lin = np.array(lin.outputs, dtype=float).reshape(len(names), t.size)
+    start = _OpLike(x0, u0)
+    base = plant.simulate(t, x0=start, rtol=rtol, atol=atol).outputs[idx]
+    stepped = plant.simulate(t, inputs={input_name: u0[k] + amplitude}, x0=start, rtol=rtol,
+                             atol=atol).outputs[idx]
+    return StepComparison(t, input_name, float(amplitude), names, y_lin,
+                          np.asarray(stepped - base, dtype=float))
+
+
+@dataclass(frozen=True)
+class _OpLike:
+    states: np.ndarray
+    inputs: np.ndarray

@@ -1,0 +1,88 @@
+"""turboctl schedule --loop L --grid ...: gains against scheduling variables."""
+
+from __future__ import annotations
+
+from ..common import atomic_path, atomic_write_text, dump_json, print_table
+
+
+def register(sub):
+    p = sub.add_parser(
+        "schedule", help="design a loop over a grid and schedule its gains",
+        description="Tune one controller structure at every grid point (trim + exact "
+        "linearization there), then print the gains against the scheduling variables, "
+        "each point's verdict, the smoothness check and the worst point.")
+    p.add_argument("--loop", required=True, choices=["fcu", "igv", "pts", "governor"])
+    p.add_argument("--grid", action="append", metavar="NAME=START:STOP:COUNT",
+                   help="a scheduling axis: name=start:stop:count or name=v1;v2;... "
+                   "(igv/pts: supply_pressure, stroke_fraction; fcu: pump_speed, "
+                   "valve_fraction; governor: fuel_fraction). Default for igv/pts: "
+                   "15/26/37 bar x 0.1/0.5/0.9")
+    p.add_argument("--spec", action="append", metavar="KEY=VALUE,...",
+                   help="spec items over the loop's defaults (as for 'design')")
+    p.add_argument("--structure", choices=["p", "pi", "pi_lowpass", "pid", "lead_lag"],
+                   help="one structure for the grid (default: auto at the middle point)")
+    p.add_argument("--json", action="store_true", help="print the schedule as JSON")
+    p.add_argument("--output", metavar="FILE", help="also write the JSON to FILE")
+    p.add_argument("--plot", metavar="FILE", help="write a PNG of the gains over the grid")
+    p.set_defaults(func=run)
+
+
+def run(args):
+    from design.plant_loops import parse_grid
+    from design.scheduling import schedule_named_loop
+
+    grid = parse_grid(args.loop, args.grid)
+    gs = schedule_named_loop(args.loop, grid, args.spec, args.structure)
+    data = gs.to_dict()
+    if args.output:
+        atomic_write_text(args.output, dump_json(data) + "\n")
+    if args.plot:
+        _plot(gs, args.plot)
+    if args.json:
+        print(dump_json(data))
+        return 0
+    print(f"schedule {gs.loop}: {gs.structure.upper()} over {', '.join(gs.variables)}; "
+          f"all specs met: {gs.all_met}; smooth: {gs.smooth} "
+          f"(max neighbour change {max(gs.smoothness().values()):.3g}, "
+          f"limit {gs.smoothness_limit})")
+    cols = list(gs.variables) + list(gs.gains) + ["pm_deg", "gm_db", "bw_hz", "missed"]
+    rows = []
+    for pt in data["points"]:
+        row = {v: f"{pt['point'][v]:.4g}" for v in gs.variables}
+        row.update({k: f"{pt['gains'][k]:.4g}" for k in gs.gains})
+        m = pt["metrics"]
+        row.update(pm_deg=_fmt(m.get("phase_margin_deg")), gm_db=_fmt(m.get("gain_margin_db")),
+                   bw_hz=_fmt(m.get("bandwidth_hz")), missed=",".join(pt["missed"]) or "-")
+        rows.append(row)
+    print_table(rows, cols)
+    return 0
+
+
+def _fmt(v) -> str:
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def _plot(gs, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from design.scheduling import gain_curves
+
+    curves = gain_curves(gs)
+    fig, axes = plt.subplots(len(curves), 1, figsize=(7, 2.6 * len(curves) + 0.5),
+                             squeeze=False)
+    for ax, (gain, series) in zip(axes[:, 0], curves.items()):
+        for label, x, y in series["lines"]:
+            ax.plot(x, y, marker="o", label=label)
+        ax.set_xlabel(series["xlabel"])
+        ax.set_ylabel(f"{gain} [{series['unit']}]")
+        ax.grid(True, alpha=0.3)
+        if len(series["lines"]) > 1:
+            ax.legend(fontsize=8)
+    fig.suptitle(f"{gs.loop}: {gs.structure.upper()} gains over the schedule")
+    fig.tight_layout()
+    with atomic_path(path, ".png") as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)

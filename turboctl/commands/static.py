@@ -1,0 +1,119 @@
+"""turboctl static --plant P --input current=0:0.8:41: a steady-state characteristic."""
+
+from __future__ import annotations
+
+import csv
+import io
+
+import numpy as np
+
+from plants.errors import SignalError
+from plants.units import format_value, from_si
+
+from ..common import atomic_path, atomic_write_text, load_plant, print_table, signal_value
+from .trim import add_plant_arguments, values
+
+
+def register(sub):
+    p = sub.add_parser(
+        "static", help="steady-state characteristic over one input",
+        description="Steady outputs over a sweep of one input. A plant with held states "
+        "(an EHSA piston) holds them and drops their equations, so the EHSA's "
+        "characteristic is piston velocity against current at mid-stroke (seed Figs "
+        "16-17). Example: turboctl static --plant igv --input current=0:0.8:41 "
+        "--output piston_velocity --plot v.png")
+    add_plant_arguments(p)
+    p.add_argument("--input", required=True, metavar="NAME=START:STOP:COUNT",
+                   help="input to sweep, e.g. current=0:0.8:41 or "
+                   "'supply_pressure=15 bar:37 bar:12'")
+    p.add_argument("--output", action="append", metavar="NAME",
+                   help="output to report (repeatable; default the first three)")
+    p.add_argument("--fix", action="append", metavar="NAME=VALUE",
+                   help="hold another state or input at a value")
+    p.add_argument("--no-hold", action="store_true",
+                   help="do not hold the plant's held states")
+    p.add_argument("--plot", metavar="FILE", help="write a PNG")
+    p.add_argument("--csv", metavar="FILE", help="write the table to CSV (display units)")
+    p.set_defaults(func=run)
+
+
+def sweep(plant, text: str) -> tuple[str, np.ndarray]:
+    if "=" not in text:
+        raise SignalError(f"--input {text!r}: expected NAME=START:STOP:COUNT")
+    name, rng = (s.strip() for s in text.split("=", 1))
+    parts = rng.split(":")
+    if len(parts) != 3:
+        raise SignalError(f"--input {text!r}: expected NAME=START:STOP:COUNT")
+    plant.input_index(name)
+    try:
+        count = int(parts[2])
+    except ValueError:
+        raise SignalError(f"--input {text!r}: COUNT must be an integer") from None
+    if count < 1:
+        raise SignalError(f"--input {text!r}: COUNT must be >= 1")
+    start, stop = (signal_value(plant, name, v.strip()) for v in parts[:2])
+    return name, np.linspace(start, stop, count)
+
+
+def run(args):
+    from linearize import static_characteristic
+
+    plant = load_plant(args.plant, args.set, args.params)
+    name, vals = sweep(plant, args.input)
+    outputs = args.output or plant.output_names[:3]
+    for n in outputs:
+        plant.output_index(n)
+    hold = False if args.no_hold else None
+    sc = static_characteristic(plant, name, vals, outputs, hold=hold,
+                               fix=values(plant, args.fix, "--fix"))
+    sig_in = plant.signal(name)
+    columns = [(f"{name} [{sig_in.display_unit}]",
+                [from_si(v, sig_in.unit, sig_in.display_unit) for v in sc.values])]
+    for n in outputs:
+        sig = plant.signal(n)
+        columns.append((f"{n} [{sig.display_unit}]",
+                        [from_si(v, sig.unit, sig.display_unit) for v in sc.output(n)]))
+    if sc.held:
+        parts = []
+        for k, v in sc.held.items():
+            sig = plant.signal(k)
+            parts.append(f"{k} = {format_value(from_si(v, sig.unit, sig.display_unit), 4)} "
+                         f"{sig.display_unit}")
+        print(f"held: {', '.join(parts)}")
+    heads = [c[0] for c in columns]
+    rows = [{h: format_value(c[1][i], 6) for h, c in zip(heads, columns)}
+            for i in range(len(vals))]
+    print_table(rows, heads)
+    if args.csv:
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(heads)
+        for i in range(len(vals)):
+            w.writerow([f"{c[1][i]:.10g}" for c in columns])
+        atomic_write_text(args.csv, buf.getvalue())
+    if args.plot:
+        _plot(plant, name, columns, args.plot, sc.held)
+    return 0
+
+
+def _plot(plant, name, columns, path, held):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = len(columns) - 1
+    fig, axes = plt.subplots(n, 1, sharex=True, figsize=(7, 2.4 * n + 0.6), squeeze=False)
+    for ax, (label, ys) in zip(axes[:, 0], columns[1:]):
+        ax.plot(columns[0][1], ys, ".-")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel(columns[0][0])
+    title = f"{plant.name}: steady-state characteristic"
+    if held:
+        title += " (held: " + ", ".join(held) + ")"
+    fig.suptitle(title)
+    fig.tight_layout()
+    with atomic_path(path, ".png") as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    plt.close(fig)

@@ -1,0 +1,86 @@
+"""turboctl trim --plant P --fix name=value ... --free name ...: an operating point."""
+
+from __future__ import annotations
+
+from plants.errors import SignalError
+from plants.units import format_value, from_si
+
+from ..common import dump_json, load_plant, parse_assignments, print_table, signal_value
+
+
+def register(sub):
+    p = sub.add_parser(
+        "trim", help="find a steady operating point",
+        description="Solve for a steady operating point: every state steady and free, every "
+        "input at nominal, except as given. --fix holds a state or input at a value, or "
+        "constrains an output (one more equation); --free lets an input be solved for. "
+        "Example (EHSA null current at mid-stroke, 15 bar): turboctl trim --plant igv "
+        "--fix 'piston_position=30 mm' --fix 'supply_pressure=15 bar' --free current")
+    add_plant_arguments(p)
+    p.add_argument("--fix", action="append", metavar="NAME=VALUE",
+                   help="hold a state/input at, or constrain an output to, a value "
+                   "(unit required unless the display unit is SI)")
+    p.add_argument("--free", action="append", metavar="NAME", help="input to solve for")
+    p.add_argument("--bound", action="append", metavar="NAME=LOW:HIGH",
+                   help="bounds of a free variable, e.g. current=0:0.8 (either side may "
+                   "be empty)")
+    p.add_argument("--hold", action="store_true",
+                   help="hold the plant's held states (e.g. an EHSA piston) and drop their "
+                   "equations")
+    p.add_argument("--json", action="store_true", help="print JSON (SI values)")
+    p.set_defaults(func=run)
+
+
+def add_plant_arguments(p) -> None:
+    p.add_argument("--plant", required=True, help="plant name (igv, pts, fcu, ...)")
+    p.add_argument("--params", metavar="FILE", help="TOML file of parameter overrides")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter")
+
+
+def values(plant, items, option: str) -> dict[str, float]:
+    """``name=value`` items as SI numbers (units per :func:`turboctl.common.signal_value`)."""
+    return {k: signal_value(plant, k, v) for k, v in parse_assignments(items, option).items()}
+
+
+def bounds(plant, items) -> dict:
+    out = {}
+    for k, v in parse_assignments(items, "--bound").items():
+        if ":" not in v:
+            raise SignalError(f"--bound {k}={v}: expected LOW:HIGH")
+        lo, hi = v.split(":", 1)
+        out[k] = (signal_value(plant, k, lo) if lo.strip() else None,
+                  signal_value(plant, k, hi) if hi.strip() else None)
+    return out
+
+
+def run(args):
+    from linearize import trim
+
+    plant = load_plant(args.plant, args.set, args.params)
+    op = trim(plant, fix=values(plant, args.fix, "--fix"), free=args.free or [],
+              bounds=bounds(plant, args.bound), hold=args.hold)
+    if args.json:
+        print(dump_json(point_json(plant, op)))
+        return 0
+    print_point(plant, op)
+    return 0
+
+
+def point_json(plant, op) -> dict:
+    d = op.as_dict()
+    d["units"] = {s.name: s.unit for s in (*plant.states, *plant.inputs, *plant.outputs)}
+    return d
+
+
+def print_point(plant, op) -> None:
+    rows = []
+    for kind, group, vals in (("state", plant.states, op.states),
+                              ("input", plant.inputs, op.inputs),
+                              ("output", plant.outputs, op.outputs)):
+        for sig, v in zip(group, vals):
+            rows.append({"kind": kind, "name": sig.name,
+                         "value": format_value(from_si(float(v), sig.unit, sig.display_unit)),
+                         "unit": sig.display_unit})
+    print_table(rows, ["kind", "name", "value", "unit"])
+    print(f"residual {op.residual_norm:.3g} (scaled), {op.iterations} iterations, "
+          f"{op.method}" + (f"; at bounds: {', '.join(op.at_bounds)}" if op.at_bounds else ""))
