@@ -46,6 +46,22 @@ class Structure:
     def n_equations(self) -> int:
         return len(self.state_equations) + len(self.output_equations)
 
+    def compose(self, z, x_known, u_known, state_scales, input_scales):
+        """State and input vectors (CasADi) from the scaled unknowns ``z`` (free states,
+        then free inputs, each divided by its signal scale) and the known values."""
+        import casadi as ca
+
+        xs = [x_known[i] for i in range(len(state_scales))]
+        us = [u_known[i] for i in range(len(input_scales))]
+        k = 0
+        for i in self.free_states:
+            xs[i] = z[k] * state_scales[i]
+            k += 1
+        for i in self.free_inputs:
+            us[i] = z[k] * input_scales[i]
+            k += 1
+        return ca.vertcat(*xs), ca.vertcat(*us)
+
 
 class OperatingPointSpec:
     """What is known and what is sought at an operating point of ``plant``.

@@ -60,17 +60,7 @@ class _Problem:
         nz, ne = s.n_unknowns, s.n_equations
         z = ca.SX.sym("z", nz)
         q = ca.SX.sym("q", nx + nu + ne + plant.p.numel())
-        xs = [q[i] for i in range(nx)]
-        us = [q[nx + i] for i in range(nu)]
-        k = 0
-        for i in s.free_states:
-            xs[i] = z[k] * sx[i]
-            k += 1
-        for i in s.free_inputs:
-            us[i] = z[k] * su[i]
-            k += 1
-        x = ca.vertcat(*xs)
-        u = ca.vertcat(*us)
+        x, u = s.compose(z, q[:nx], q[nx:nx + nu], sx, su)
         targets = q[nx + nu:nx + nu + ne]
         p = q[nx + nu + ne:]
         f = plant.f_function(x, u, p)

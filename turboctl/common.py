@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import json
-import os
-import tempfile
-from pathlib import Path
 
 import plants
 from plants.errors import SignalError
 from plants.units import from_si, parse_quantity
+from validation.files import atomic_path, atomic_write_text
 
 __all__ = [
     "parse_assignments",
@@ -90,28 +87,6 @@ def load_plant(name: str, set_items: list[str] | None = None, params_file: str |
     if overrides:
         plant = plant.with_params(overrides)
     return plant
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | os.PathLike, suffix: str = ""):
-    """Yield a temporary path beside ``path``; move it into place only on success."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix or path.suffix,
-                               dir=path.parent)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
-def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    with atomic_path(path) as tmp:
-        tmp.write_text(text)
 
 
 def print_table(rows: list[dict], columns: list[str], out=None) -> None:
