@@ -93,3 +93,23 @@ def test_bad_data_file_is_one_line(tmp_path, capsys):
     code, _, err = run(["compare", "--plant", "igv", "--data", str(bad)], capsys)
     assert code == 2 and "column 'piston_position', line 9" in err
     assert err.count("\n") == 1
+
+
+def test_report_gains_a_measured_data_section(data_files, tmp_path, monkeypatch):
+    import json
+
+    from validation import report_content
+
+    # only the data part, to keep the test short
+    full = report_content.report_parts
+    monkeypatch.setattr(report_content, "report_parts",
+                        lambda data=None: [p for p in full(data) if p[0] == "data"])
+    out = tmp_path / "rep"
+    code = main(["report", "--out", str(out), "--data", *data_files, "--fit",
+                 "discharge_coefficient:0.5:0.95"])
+    assert code == 0
+    html = (out / "index.html").read_text()
+    assert "data-section='data'" in html and "Estimated parameters" in html
+    assert html.count("data:image/png;base64,") >= 2
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["groups"]["data"]["checks"][0]["passed"]

@@ -84,7 +84,7 @@ def test_failed_checks_give_exit_status_1(tmp_path, monkeypatch):
     from validation import report_content
     from validation.results import Section, check_le
 
-    monkeypatch.setattr(report_content, "report_parts", lambda: [
+    monkeypatch.setattr(report_content, "report_parts", lambda data=None: [
         ("x", "x", lambda quick: [Section("x", "x", checks=[check_le("fails", 2.0, 1.0)])])])
     assert main(["report", "--out", str(tmp_path / "r")]) == 1
     assert main(["report", "--out", str(tmp_path / "r"), "--allow-fail"]) == 0

@@ -45,11 +45,18 @@ def _figure_png(spec) -> str:
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(7.5, 4.2))
-    spec.draw(fig)
-    fig.tight_layout()
+    if spec.figure is not None:
+        fig = spec.figure
+    else:
+        fig = Figure(figsize=(7.5, 4.2))
+        spec.draw(fig)
+        fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
+    if spec.figure is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 

@@ -28,16 +28,59 @@ def _loops_part(quick: bool) -> list[Section]:
     return loop_sections(quick)
 
 
-def report_parts() -> list[tuple[str, str, Callable[[bool], list[Section]]]]:
-    """The report's parts, in order."""
-    return [("loops", "position loops", _loops_part),
-            ("seed", "seed reproduction", _seed_part)]
+def data_section(plant_name: str, files: list, free: list | None = None) -> Section:
+    """Measured data: comparison of the plant with the records and, with ``free``
+    parameters, their estimation (``turboctl compare`` / ``turboctl fit``)."""
+    import plants
+
+    from .compare import compare_data
+    from .estimation import fit_data
+    from .results import FigureSpec, Table, check_le
+
+    plant = plants.load(plant_name)
+    cmp = compare_data(plant, files)
+    sec = Section("data", f"Measured data: {plant_name} against {len(files)} file(s)",
+                  "Each record's measured inputs replayed through the nonlinear plant from "
+                  "an operating point trimmed at its first sample (docs/measured-data.md).")
+    fit_rows = cmp.fit_rows()
+    if fit_rows:
+        sec.tables.append(Table("Fit per record and output", list(fit_rows[0]), fit_rows))
+    rep = cmp.repeat_rows()
+    if rep:
+        sec.tables.append(Table("Repeatability of the measurement", list(rep[0]), rep))
+    figures = cmp.figures()
+    if free:
+        est = fit_data(plant, files, free)
+        rows = est.parameter_rows()
+        sec.tables.append(Table("Estimated parameters", list(rows[0]), rows))
+        sec.tables.append(Table("Correlation", ["name"] + [r["name"] for r in rows],
+                                est.correlation_rows()))
+        sec.checks.append(check_le("fit: cost after over cost before",
+                                   est.cost_after / est.cost_before, 1.0, "-",
+                                   est.message))
+        figures = est.figures()
+    for stem, fig in figures:
+        sec.figures.append(FigureSpec(stem, stem.replace("_", " "), figure=fig))
+    return sec
 
 
-def build_sections(quick: bool = False, progress=None) -> list[Section]:
+def report_parts(data: dict | None = None
+                 ) -> list[tuple[str, str, Callable[[bool], list[Section]]]]:
+    """The report's parts, in order; ``data`` = ``{"plant", "files", "free"}`` adds the
+    measured-data part."""
+    parts = [("loops", "position loops", _loops_part),
+             ("seed", "seed reproduction", _seed_part)]
+    if data and data.get("files"):
+        parts.append(("data", "measured data", lambda quick: [data_section(
+            data.get("plant", "igv"), list(data["files"]), data.get("free"))]))
+    return parts
+
+
+def build_sections(quick: bool = False, progress=None, data: dict | None = None
+                   ) -> list[Section]:
     """Run every part; a part that raises becomes a section with one failed check."""
     sections: list[Section] = []
-    for key, title, fn in report_parts():
+    for key, title, fn in report_parts(data):
         sections.extend(guarded(key, title, lambda fn=fn: fn(quick)))
         if progress:
             progress(title)

@@ -90,7 +90,8 @@ class FigureSpec:
 
     name: str
     caption: str
-    draw: Callable  # draw(fig) -> None
+    draw: Callable | None = None  # draw(fig) -> None
+    figure: object = None  # or a finished matplotlib Figure
 
 
 @dataclass

@@ -22,12 +22,20 @@ def register(sub):
     p.add_argument("--quick", action="store_true", help="coarse grids, fewer cases")
     p.add_argument("--allow-fail", action="store_true",
                    help="exit 0 even when checks fail")
+    p.add_argument("--data", nargs="+", metavar="FILE",
+                   help="measured records (CSV) to compare with a plant in a section")
+    p.add_argument("--data-plant", default="igv", metavar="P",
+                   help="the plant the records belong to (default igv)")
+    p.add_argument("--fit", action="append", metavar="NAME[:LO:HI]",
+                   help="with --data: also estimate this parameter (repeatable)")
     p.set_defaults(func=run)
 
 
 def run(args):
-    bar = ProgressBar(len(report_parts()) + 1, "report")
-    sections = build_sections(args.quick, progress=bar)
+    data = {"plant": args.data_plant, "files": args.data, "free": args.fit} if args.data \
+        else None
+    bar = ProgressBar(len(report_parts(data)) + 1, "report")
+    sections = build_sections(args.quick, progress=bar, data=data)
     out = write_report(sections, args.out, title="turboctl validation report")
     bar("written")
     summ = summary(sections)
