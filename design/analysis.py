@@ -1,0 +1,406 @@
+"""Loop metrics: margins, disk margin, bandwidth, step metrics, steady and load errors.
+
+:func:`loop_metrics` is the reference computation with python-control
+(``stability_margins``, ``disk_margins``, ``step_info``) on the loop's ``StateSpace``
+objects; it is what a :class:`~design.tuning.Design` reports. :class:`FastLoopEvaluator`
+computes the same quantities from precomputed frequency responses and matrices, for the
+optimizer's inner loop (hundreds of evaluations per design); the tuner always re-checks
+its result with :func:`loop_metrics`.
+
+Definitions
+-----------
+- bandwidth: the lowest frequency where ``|T_xr(jw)|`` (reference to position) falls
+  below ``|T_xr(0)|/sqrt(2)``; capped at the Nyquist frequency for a discrete loop.
+- overshoot, settling time (2 %): of the reference-to-position unit step.
+- steady-state error: ``|1 - T_xr(0)|`` (relative to the step).
+- load error: ``|T_xF(0)| * load_step``, the position error a load-force step leaves.
+- disk margin: balanced (skew 0) alpha, ``1/max_w |S - T|/2``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import control
+import numpy as np
+from scipy import signal as sps
+
+from .controllers import Controller
+
+__all__ = ["loop_metrics", "frequency_grid", "FastLoopEvaluator", "step_horizon"]
+
+
+def frequency_grid(loop, n: int = 600, discrete: bool = True) -> np.ndarray:
+    """Log-spaced grid [rad/s] covering the loop's dynamics; up to Nyquist if discrete."""
+    poles = np.abs(np.linalg.eigvals(loop.plant.A)) if loop.plant.nstates else np.array([1])
+    poles = poles[poles > 1e-9]
+    lo = 1e-3 * (poles.min() if poles.size else 1.0)
+    lo = min(lo, 1e-2)
+    nyq = math.pi / loop.ecu.sample_time
+    hi = nyq if discrete else max(10 * nyq, 10 * (poles.max() if poles.size else 1.0))
+    w = np.logspace(math.log10(lo), math.log10(hi), n)
+    if discrete:
+        w[-1] = nyq * (1 - 1e-9)
+    return w
+
+
+def step_horizon(loop, bandwidth_guess: float | None = None) -> float:
+    """Time span for step metrics: 40 time constants of the slower of the design
+    bandwidth and the slowest closed-loop mode's, at least 200 samples."""
+    dt = loop.ecu.sample_time
+    base = bandwidth_guess or 10.0
+    return max(200 * dt, 40.0 / base)
+
+
+def _response(sys, w, discrete):
+    x = np.exp(1j * w * sys.dt) if discrete else 1j * w
+    return np.asarray(sys(x)).reshape(sys.noutputs, sys.ninputs, len(w))
+
+
+def _bandwidth(mag, w, dc):
+    """First frequency where ``mag`` drops below ``dc/sqrt(2)`` (log interpolation)."""
+    target = abs(dc) / math.sqrt(2.0)
+    below = np.nonzero(mag < target)[0]
+    if below.size == 0:
+        return float(w[-1])
+    k = below[0]
+    if k == 0:
+        return float(w[0])
+    m0, m1 = np.log(mag[k - 1]), np.log(mag[k])
+    f = (np.log(target) - m0) / (m1 - m0) if m1 != m0 else 0.0
+    return float(np.exp(np.log(w[k - 1]) + f * (np.log(w[k]) - np.log(w[k - 1]))))
+
+
+def _gain_margins(gms, wpcs):
+    """Upper gain margin (smallest gain increase that destabilizes), its frequency, and
+    the lower one (largest gain decrease, None if there is none)."""
+    up = gms > 1.0
+    low = (gms < 1.0) & (gms > 0)
+    if np.any(up):
+        k = np.nonzero(up)[0][np.argmin(gms[up])]
+        gm, wpc = float(gms[k]), float(wpcs[k])
+    else:
+        gm, wpc = math.inf, math.nan
+    gm_low = float(np.max(gms[low])) if np.any(low) else None
+    return gm, wpc, gm_low
+
+
+def _nan_inf(v) -> float:
+    v = float(v)
+    return math.inf if math.isnan(v) else v
+
+
+def _finite(v):
+    return float(v) if v is not None and np.isfinite(v) else math.inf
+
+
+def loop_metrics(loop, discrete: bool = True, load_step: float = 500.0,
+                 horizon: float | None = None, load_time: float = 0.2) -> dict:
+    """Metrics of a loop with a controller, computed with python-control.
+
+    Parameters
+    ----------
+    loop : FeedbackLoop
+    discrete : bool
+        True (default): the exactly sampled loop; False: the continuous approximation
+        (Pade delay + ZOH).
+    load_step : float
+        Load-force step for ``load_error`` [N].
+    load_time : float
+        Time after the load step at which ``load_error`` is read [s].
+    horizon : float, optional
+        Step-response duration [s].
+
+    Returns
+    -------
+    dict
+        ``stable``, ``phase_margin_deg``, ``gain_margin_db``, ``crossover_hz``,
+        ``phase_crossover_hz``, ``disk_margin``, ``disk_gain_margin_db``,
+        ``disk_phase_margin_deg``, ``bandwidth_hz``, ``overshoot_pct``,
+        ``settling_time_s``, ``rise_time_s``, ``steady_state_error``, ``load_error`` (at
+        ``load_time``), ``load_error_steady``,
+        ``peak_command_per_unit``: the largest current command per unit reference step.
+    """
+    lsys = loop.loop_transfer(discrete)
+    cl = loop.closed_loop(discrete)
+    poles = cl.poles()
+    stable = bool(np.all(np.abs(poles) < 1.0 - 1e-12) if discrete
+                  else np.all(poles.real < 0))
+    w = frequency_grid(loop, 3000, discrete)
+    # margins from the frequency response on a dense grid: the polynomial method of
+    # stability_margins is ill-conditioned on these stiff, high-order sampled loops
+    gms, pms, _sms, wpcs, wgcs, _wms = control.stability_margins(control.frd(lsys, w),
+                                                                 returnall=True)
+    gm, wpc, gm_low = _gain_margins(np.asarray(gms), np.asarray(wpcs))
+    pms, wgcs = np.asarray(pms, dtype=float), np.asarray(wgcs, dtype=float)
+    if pms.size:
+        k = int(np.argmin(pms))
+        pm, wgc = pms[k], wgcs[k]
+    else:
+        pm, wgc = math.inf, math.nan
+    dm, dgm, dpm = control.disk_margins(lsys, w, skew=0.0)
+    txr = cl[0, 0]
+    one = np.array([1.0]) if discrete else np.array([0.0])
+    dc = complex(np.squeeze(txr(one[0] if discrete else 0.0))) if stable else math.nan
+    resp = _response(txr, w, discrete)[0, 0]
+    bw = _bandwidth(np.abs(resp), w, dc) if stable else 0.0
+    out = {
+        "stable": stable,
+        "phase_margin_deg": _finite(pm),
+        "gain_margin_db": 20 * math.log10(gm) if np.isfinite(gm) else math.inf,
+        "gain_reduction_margin_db": (20 * math.log10(gm_low) if gm_low is not None
+                                     else -math.inf),
+        "crossover_hz": _finite(wgc) / (2 * math.pi),
+        "phase_crossover_hz": _finite(wpc) / (2 * math.pi),
+        "disk_margin": float(dm),
+        "disk_gain_margin_db": 20 * math.log10(float(dgm)) if dgm > 0 and np.isfinite(dgm)
+        else math.inf,
+        "disk_phase_margin_deg": float(dpm),
+        "bandwidth_hz": bw / (2 * math.pi),
+        "steady_state_error": abs(1.0 - dc.real) if stable else math.inf,
+    }
+    if stable:
+        # long enough for the slowest closed-loop mode to decay (8 time constants)
+        rates = (-np.log(np.abs(poles)) / loop.ecu.sample_time if discrete
+                 else -poles.real)
+        slowest = float(np.min(rates[rates > 0])) if np.any(rates > 0) else bw
+        tend = horizon or min(max(step_horizon(loop, bw), 8.0 / slowest),
+                              400.0 / max(bw, 1e-9))
+        if discrete:
+            t = np.arange(0.0, tend + loop.ecu.sample_time / 2, loop.ecu.sample_time)
+        else:
+            t = np.linspace(0.0, tend, 4000)
+        info = control.step_info(txr, t)
+        out["overshoot_pct"] = float(info["Overshoot"])
+        # step_info gives nan when the response has not settled within the horizon
+        out["settling_time_s"] = _nan_inf(info["SettlingTime"])
+        out["rise_time_s"] = _nan_inf(info["RiseTime"])
+        ustep = control.step_response(cl[2, 0], t)
+        out["peak_command_per_unit"] = float(np.max(np.abs(ustep.outputs)))
+        if loop.disturbance:
+            gf = complex(np.squeeze(cl[0, 1](1.0 if discrete else 0.0)))
+            out["load_error_steady"] = abs(gf.real) * load_step
+            tl = (np.arange(0.0, load_time + loop.ecu.sample_time / 2, loop.ecu.sample_time)
+                  if discrete else np.linspace(0.0, load_time, 2000))
+            resp = control.step_response(cl[0, 1], tl)
+            out["load_error"] = abs(float(np.squeeze(resp.outputs)[-1])) * load_step
+    else:
+        out.update(overshoot_pct=math.inf, settling_time_s=math.inf, rise_time_s=math.inf,
+                   peak_command_per_unit=math.inf)
+        if loop.disturbance:
+            out["load_error"] = out["load_error_steady"] = math.inf
+    return out
+
+
+class FastLoopEvaluator:
+    """Metrics of the discrete loop for many controllers of one structure, fast.
+
+    The sampled plant (with delay) is fixed, so its frequency responses to the command
+    (measurement and position) are computed once; a controller changes only its own
+    factor. Margins come from the grid (crossings refined by interpolation), stability
+    from the closed-loop eigenvalues, step metrics from a direct simulation.
+    """
+
+    def __init__(self, loop, load_step: float = 500.0, n: int = 500, load_time: float = 0.2):
+        self.loop = loop
+        self.load_step = load_step
+        self.load_time = load_time
+        pd = loop.discrete_plant()
+        self.dt = pd.dt
+        self.a, self.b, self.c, self.d = pd.A, pd.B, pd.C, pd.D
+        self.w = frequency_grid(loop, n, True)
+        self.z = np.exp(1j * self.w * self.dt)
+        resp = _response(pd, self.w, True)
+        self.p_meas = resp[1, 0]
+        self.p_pos = resp[0, 0]
+        self.k_ref = 1.0 if loop.unity_sensor else loop.sensor.gain
+        self.sign = loop.sign
+        self.method = loop.ecu.discretization
+
+    def controller_discrete(self, ctrl: Controller):
+        """Discrete controller polynomials in z (highest power first)."""
+        num, den = ctrl.tf_coefficients()
+        num = np.array([ctrl.sign * v for v in num], dtype=float)
+        den = np.array(den, dtype=float)
+        if len(den) == 1:  # a static gain: no state (scipy would add a cancelling pole)
+            return num / den, np.array([1.0])
+        if self.method == "tustin":
+            numd, dend = tustin(num, den, self.dt)
+        else:
+            numd, dend, _ = sps.cont2discrete((num, den), self.dt, method="zoh")
+            numd = np.atleast_1d(np.squeeze(numd))
+            dend = np.atleast_1d(np.squeeze(dend))
+        return numd / dend[0], dend / dend[0]
+
+    def metrics(self, ctrl: Controller, horizon: float | None = None) -> dict:
+        numd, dend = self.controller_discrete(ctrl)
+        cz = np.polyval(numd, self.z) / np.polyval(dend, self.z)
+        lz = cz * self.p_meas
+        # closed loop matrices
+        with warnings.catch_warnings():   # a tiny leading numerator term is harmless here
+            warnings.simplefilter("ignore", sps.BadCoefficients)
+            ac, bc, cc, dc_ = sps.tf2ss(numd, dend)
+        acl, bcl, ccl = _close(self.a, self.b, self.c, self.d, ac, bc, cc, dc_, self.k_ref)
+        eig = np.linalg.eigvals(acl)
+        stable = bool(np.max(np.abs(eig)) < 1.0 - 1e-9)
+        out = {"stable": stable, "spectral_radius": float(np.max(np.abs(eig)))}
+        out.update(_grid_margins(lz, self.w))
+        s_resp = 1.0 / (1.0 + lz)
+        out["disk_margin"] = float(1.0 / np.max(np.abs(s_resp - 0.5)))
+        if not stable:
+            out.update(bandwidth_hz=0.0, overshoot_pct=math.inf, settling_time_s=math.inf,
+                       steady_state_error=math.inf, load_error=math.inf)
+            return out
+        txr = self.k_ref * cz * self.p_pos / (1.0 + lz)
+        n = acl.shape[0]
+        ss_gain = np.linalg.solve(np.eye(n) - acl, bcl)
+        dc = float(ccl[0] @ ss_gain[:, 0])
+        out["steady_state_error"] = abs(1.0 - dc)
+        bw = _bandwidth(np.abs(txr), self.w, dc)
+        out["bandwidth_hz"] = bw / (2 * math.pi)
+        if bcl.shape[1] > 1:
+            out["load_error_steady"] = abs(float(ccl[0] @ ss_gain[:, 1])) * self.load_step
+            nl = int(round(self.load_time / self.dt)) + 1
+            yl, _ = _step(acl, bcl[:, 1], ccl[0], nl, max_points=nl)
+            out["load_error"] = abs(float(yl[-1])) * self.load_step
+        tend = horizon or step_horizon(self.loop, bw)
+        nsteps = int(round(tend / self.dt)) + 1
+        y, stride = _step(acl, bcl[:, 0], ccl[0], nsteps)
+        out.update(_step_metrics(y, self.dt * stride, dc))
+        return out
+
+
+def tustin(num, den, dt):
+    """Tustin map ``s = (2/T)(z-1)/(z+1)`` of ``num(s)/den(s)`` (proper), as polynomials
+    in z: each ``s**k`` term of a degree-n polynomial becomes
+    ``(2/T)**k (z-1)**k (z+1)**(n-k)``."""
+    n = len(den) - 1
+    num = np.concatenate([np.zeros(n + 1 - len(num)), num])
+
+    def mapped(coeffs):
+        out = np.zeros(n + 1)
+        for i, a in enumerate(coeffs):
+            k = n - i
+            term = np.polymul(np.poly(np.ones(k)) if k else [1.0],
+                              np.poly(-np.ones(n - k)) if n - k else [1.0])
+            out += a * (2.0 / dt) ** k * np.asarray(term)
+        return out
+
+    return mapped(num), mapped(den)
+
+
+def _close(a, b, c, d, ac, bc, cc, dc, k_ref):
+    """Closed-loop matrices of the discrete plant (input 0: command, 1: disturbance;
+    output 0: position, 1: measurement) with the controller on ``e = k r - y``.
+    Inputs of the closed loop: reference (position units) and disturbance; output 0:
+    position."""
+    n, nc = a.shape[0], ac.shape[0]
+    dc = float(np.squeeze(dc))
+    cc = np.atleast_2d(cc)
+    bc = np.atleast_2d(bc).reshape(nc, 1) if nc else np.zeros((0, 1))
+    dyu = d[1, 0]
+    # u = (cc xc + dc (k r - cy x - dyw w)) / (1 + dc dyu)
+    den = 1.0 + dc * dyu
+    cy = c[1]
+    ku_x = -dc * cy / den
+    ku_c = cc[0] / den if nc else np.zeros(0)
+    ku_r = dc * k_ref / den
+    m = b.shape[1]
+    dyw = d[1, 1] if m > 1 else 0.0
+    ku_w = -dc * dyw / den
+    acl = np.zeros((n + nc, n + nc))
+    acl[:n, :n] = a + np.outer(b[:, 0], ku_x)
+    acl[:n, n:] = np.outer(b[:, 0], ku_c)
+    # e = k r - cy x - dyu u - dyw w
+    e_x = -cy - dyu * ku_x
+    e_c = -dyu * ku_c
+    e_r = k_ref - dyu * ku_r
+    e_w = -dyw - dyu * ku_w
+    if nc:
+        acl[n:, :n] = np.outer(bc[:, 0], e_x)
+        acl[n:, n:] = ac + np.outer(bc[:, 0], e_c)
+    bcl = np.zeros((n + nc, m))
+    bcl[:n, 0] = b[:, 0] * ku_r
+    if nc:
+        bcl[n:, 0] = bc[:, 0] * e_r
+    if m > 1:
+        bcl[:n, 1] = b[:, 1] + b[:, 0] * ku_w
+        if nc:
+            bcl[n:, 1] = bc[:, 0] * e_w
+    ccl = np.zeros((1, n + nc))
+    ccl[0, :n] = c[0] + d[0, 0] * ku_x
+    ccl[0, n:] = d[0, 0] * ku_c
+    return acl, bcl, ccl
+
+
+def _step(acl, bcol, crow, nsteps, max_points: int = 2500):
+    """Unit-step response of ``x+ = A x + b``, ``y = c x`` from rest, every ``stride``-th
+    sample (``stride`` keeps at most ``max_points`` points; the stride map is exact:
+    ``[A b; 0 1]**stride``). Returns ``(y, stride)``."""
+    n = acl.shape[0]
+    stride = max(1, math.ceil(nsteps / max_points))
+    if stride > 1:
+        big = np.zeros((n + 1, n + 1))
+        big[:n, :n] = acl
+        big[:n, n] = bcol
+        big[n, n] = 1.0
+        big = np.linalg.matrix_power(big, stride)
+        a, b = big[:n, :n], big[:n, n]
+    else:
+        a, b = acl, bcol
+    npts = math.ceil(nsteps / stride)
+    x = np.zeros(n)
+    y = np.empty(npts)
+    for k in range(npts):
+        y[k] = crow @ x
+        x = a @ x + b
+    return y, stride
+
+
+def _step_metrics(y, dt, final):
+    if final == 0 or not np.isfinite(final):
+        return {"overshoot_pct": math.inf, "settling_time_s": math.inf}
+    yn = y / final
+    overshoot = max(0.0, (np.max(yn) - 1.0) * 100.0)
+    outside = np.nonzero(np.abs(yn - 1.0) > 0.02)[0]
+    settling = (outside[-1] + 1) * dt if outside.size else 0.0
+    if outside.size and outside[-1] == len(y) - 1:
+        settling = math.inf
+    return {"overshoot_pct": float(overshoot), "settling_time_s": float(settling)}
+
+
+def _grid_margins(lz, w):
+    """Phase and gain margins from the loop's response on a grid."""
+    mag = np.abs(lz)
+    phase = np.unwrap(np.angle(lz))
+    # low-frequency phase of a positive loop gain with n integrators is -n 90 deg: put
+    # the start in (-270, 90] deg
+    phase -= 2 * math.pi * math.floor((phase[0] + 1.5 * math.pi) / (2 * math.pi))
+    logm = np.log(mag)
+    pm, wc = math.inf, math.nan
+    idx = np.nonzero(np.sign(logm[:-1]) != np.sign(logm[1:]))[0]
+    for k in idx:
+        f = logm[k] / (logm[k] - logm[k + 1])
+        ph = phase[k] + f * (phase[k + 1] - phase[k])
+        margin = (math.degrees(ph) + 180.0 + 180.0) % 360.0 - 180.0
+        if margin < pm:
+            pm, wc = margin, w[k] * (w[k + 1] / w[k]) ** f
+    gm, wpc = math.inf, math.nan
+    shifted = (phase + math.pi) / (2 * math.pi)  # integer where phase = -180 + k 360
+    cross = np.nonzero(np.floor(shifted[:-1]) != np.floor(shifted[1:]))[0]
+    for k in cross:
+        level = max(math.floor(shifted[k]), math.floor(shifted[k + 1]))
+        f = (level - shifted[k]) / (shifted[k + 1] - shifted[k])
+        m = math.exp(logm[k] + f * (logm[k + 1] - logm[k]))
+        g = -20 * math.log10(m)
+        if 0 < g < gm:
+            gm, wpc = g, w[k] * (w[k + 1] / w[k]) ** f
+    # the Nyquist end: a real response there is a phase crossing when negative
+    if lz[-1].real < 0 and abs(lz[-1].imag) < 1e-3 * abs(lz[-1]):
+        g = -20 * math.log10(abs(lz[-1]))
+        if 0 < g < gm:
+            gm, wpc = g, w[-1]
+    return {"phase_margin_deg": float(pm), "gain_margin_db": float(gm),
+            "crossover_hz": float(wc / (2 * math.pi)),
+            "phase_crossover_hz": float(wpc / (2 * math.pi))}

@@ -1,0 +1,353 @@
+"""Nonlinear controller blocks: saturation, anti-windup, scheduled gains, one source.
+
+A :class:`ControllerBlock` is the ECU's control law as a CasADi graph, from which both a
+``control.NonlinearIOSystem`` (:meth:`ControllerBlock.nlsys`) and the symbolic form
+(:meth:`ControllerBlock.function`, :func:`closed_loop_ode`) are derived, so they cannot
+disagree. Inputs: the position reference [m], the LVDT signal [V] (the plant's
+``lvdt_signal`` output) and any scheduling variables; output: the current [A], limited to
+the ECU's range.
+
+Law (positive-gain coordinates ``v``; the plant's sign ``s`` = +-1 and the operating-point
+current ``i_0`` map them to the current)::
+
+    e      = k_lvdt (r - x_null) - y_f            LVDT demodulation filter: y -> y_f
+    v      = C(e, states)                          P, PI, PID (filtered D), lead-lag
+    i      = sat(i_0 + s v, i_low, i_high),  v_sat = s (i - i_0)
+
+Anti-windup of the integral state ``q`` (PI, PI with roll-off, PID):
+
+- ``"back_calculation"``: ``dq/dt = ki e + (v_sat - v)/T_t`` (tracking time ``T_t``,
+  default ``Ti/2`` with ``Ti = kp/ki``);
+- ``"conditional"``: ``dq/dt = ki e`` except while saturated with ``e`` driving further
+  into the limit, then 0 (conditional integration, clamping);
+- ``"none"``: ``dq/dt = ki e`` (for comparison).
+
+The block is continuous-time: the ECU's sampling and delay are not in it (for a
+continuous closed-loop simulation with the nonlinear plant; the linear design accounts for
+them). The integral form ``v = kp e + q`` with ``dq/dt = ki e`` keeps scheduled gains
+bumpless.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import casadi as ca
+import control
+import numpy as np
+
+from plants.errors import DesignError, SignalError
+
+from .controllers import DERIVATIVE_FILTER_RATIO
+
+__all__ = ["ControllerBlock", "controller_block", "closed_loop_ode", "simulate_closed_loop",
+           "ANTI_WINDUP_MODES"]
+
+ANTI_WINDUP_MODES = ("back_calculation", "conditional", "none")
+
+
+class ControllerBlock:
+    """A nonlinear (saturating, anti-windup, optionally scheduled) controller.
+
+    Parameters
+    ----------
+    structure : str
+        ``"p"``, ``"pi"``, ``"pi_lowpass"``, ``"pid"`` or ``"lead_lag"``.
+    gains : mapping
+        Gain values: floats, or CasADi expressions of the scheduling symbols.
+    sign, bias : int, float
+        Plant sign and operating-point current [A].
+    limits : (float, float)
+        Current limits [A].
+    lvdt_gain, lvdt_null : float
+        Reference conversion ``r_V = k (r - x_null)``.
+    filter_cutoff : float or None
+        LVDT demodulation filter (first order) [rad/s]; None: no filter state.
+    anti_windup : str
+        One of :data:`ANTI_WINDUP_MODES`.
+    tracking_time : float or None
+        Back-calculation time constant [s]; default ``Ti/2``.
+    scheduling : list of (name, SX symbol), optional
+        Extra inputs the gains depend on.
+    name : str
+    """
+
+    def __init__(self, structure: str, gains: Mapping, *, sign: int = 1, bias: float = 0.0,
+                 limits: tuple[float, float] = (0.0, 1.0), lvdt_gain: float = 1.0,
+                 lvdt_null: float = 0.0, filter_cutoff: float | None = None,
+                 anti_windup: str = "back_calculation", tracking_time: float | None = None,
+                 scheduling: list | None = None, name: str = "ecu",
+                 reference_name: str = "position_reference",
+                 measurement_name: str = "lvdt_signal", output_name: str = "current",
+                 bias_expr=None, clamped_expr=None):
+        if anti_windup not in ANTI_WINDUP_MODES:
+            raise DesignError(f"anti_windup={anti_windup!r}; known: "
+                              f"{', '.join(ANTI_WINDUP_MODES)}")
+        lo, hi = limits
+        if not hi > lo:
+            raise DesignError(f"current limits {limits}: high must exceed low")
+        self.structure, self.sign, self.bias = structure, int(sign), float(bias)
+        self.limits = (float(lo), float(hi))
+        self.anti_windup = anti_windup
+        self.name = name
+        self.scheduling = list(scheduling or [])
+        self.input_names = [reference_name, measurement_name] + [n for n, _ in self.scheduling]
+        self.output_names = [output_name] + (["schedule_clamped"] if self.scheduling else [])
+        g = {k: (ca.SX(v) if not isinstance(v, ca.SX) else v) for k, v in gains.items()}
+
+        r = ca.SX.sym(reference_name)
+        y = ca.SX.sym(measurement_name)
+        states, names = [], []
+
+        def new_state(label):
+            sym = ca.SX.sym(label)
+            states.append(sym)
+            names.append(label)
+            return sym
+
+        rhs = {}
+        if filter_cutoff is not None:
+            yf = new_state("lvdt_filtered")
+            rhs["lvdt_filtered"] = filter_cutoff * (y - yf)
+            y_used = yf
+        else:
+            y_used = y
+        e = lvdt_gain * (r - lvdt_null) - y_used
+        if structure == "pi_lowpass":  # roll-off on the error, then the PI (linear: same)
+            xf = new_state("rolloff_filter")
+            rhs["rolloff_filter"] = g["rolloff"] * (e - xf)
+            e = xf
+        q = new_state("integral") if structure in ("pi", "pi_lowpass", "pid") else None
+        if structure == "p":
+            v = g["kp"] * e
+        elif structure in ("pi", "pi_lowpass"):
+            v = g["kp"] * e + q
+        elif structure == "pid":
+            xd = new_state("derivative_filter")
+            tf = g["kd"] / (DERIVATIVE_FILTER_RATIO * g["kp"])
+            v = g["kp"] * e + q + g["kd"] / tf * (e - xd)
+            rhs["derivative_filter"] = (e - xd) / tf
+        elif structure == "lead_lag":
+            xl = new_state("lead_lag")
+            ratio = g["pole"] / g["zero"]
+            v = g["k"] * (ratio * e + (1 - ratio) * xl)
+            rhs["lead_lag"] = g["pole"] * (e - xl)
+        else:
+            raise DesignError(f"controller structure {structure!r}; known: p, pi, "
+                              f"pi_lowpass, pid, lead_lag")
+        bias = self.bias if bias_expr is None else bias_expr
+        i_unsat = bias + self.sign * v
+        i_sat = ca.fmin(ca.fmax(i_unsat, lo), hi)
+        v_sat = self.sign * (i_sat - bias)
+        if q is not None:
+            ti = g["kp"] / g["ki"]
+            tt = 0.5 * ti if tracking_time is None else tracking_time
+            if anti_windup == "back_calculation":
+                rhs["integral"] = g["ki"] * e + (v_sat - v) / tt
+            elif anti_windup == "conditional":
+                pushing = ca.logic_or(ca.logic_and(v > v_sat, e > 0),
+                                      ca.logic_and(v < v_sat, e < 0))
+                rhs["integral"] = ca.if_else(pushing, 0.0, g["ki"] * e)
+            else:
+                rhs["integral"] = g["ki"] * e
+        full_rhs = [rhs[nm] for nm in names]
+        self.x = ca.vertcat(*states) if states else ca.SX(0, 1)
+        self.u = ca.vertcat(r, y, *[s for _, s in self.scheduling])
+        self.f = ca.vertcat(*full_rhs) if full_rhs else ca.SX(0, 1)
+        self.h = i_sat
+        self.h_unsaturated = i_unsat
+        self.state_names = names
+        self.clamped = ca.SX(0) if clamped_expr is None else clamped_expr
+        self._fun = ca.Function(name, [self.x, self.u], [self.f, self.h, self.clamped],
+                                ["x", "u"], ["dx", "current", "schedule_clamped"])
+
+    @property
+    def nstates(self) -> int:
+        return int(self.x.shape[0])
+
+    def function(self) -> ca.Function:
+        """``(x, u) -> (dx/dt, current, schedule_clamped)`` as a CasADi Function (the
+        symbolic form); ``schedule_clamped`` is 1 while a scheduling input lies outside
+        its grid (the gains are clamped at the edge), else 0."""
+        return self._fun
+
+    def initial_state(self, measurement: float | None = None) -> np.ndarray:
+        """State at rest: the filter at ``measurement`` (default 0), integral zero."""
+        x0 = np.zeros(self.nstates)
+        if "lvdt_filtered" in self.state_names and measurement is not None:
+            x0[self.state_names.index("lvdt_filtered")] = measurement
+        return x0
+
+    def nlsys(self) -> control.NonlinearIOSystem:
+        """The block as a continuous ``control.NonlinearIOSystem`` (same names)."""
+        fun = self._fun
+
+        def upd(t, x, u, params=None):
+            return np.asarray(fun(x, u)[0]).ravel()
+
+        scheduled = bool(self.scheduling)
+
+        def out(t, x, u, params=None):
+            res = fun(x, u)
+            if scheduled:
+                return np.array([float(res[1]), float(res[2])])
+            return np.asarray(res[1]).ravel()
+
+        return control.nlsys(upd, out, inputs=self.input_names, outputs=self.output_names,
+                             states=self.state_names or 0, name=self.name)
+
+
+def controller_block(design_or_controller, loop=None, *, anti_windup: str = "back_calculation",
+                     tracking_time: float | None = None,
+                     include_filter: bool = True) -> ControllerBlock:
+    """The nonlinear block of a :class:`~design.tuning.Design` (or of a
+    :class:`~design.controllers.Controller` with its loop)."""
+    if hasattr(design_or_controller, "loop"):
+        loop = design_or_controller.loop
+        ctrl = design_or_controller.controller
+    else:
+        ctrl = design_or_controller
+    if loop is None:
+        raise DesignError("controller_block needs the loop (pass a Design or loop=)")
+    unity = loop.unity_sensor
+    return ControllerBlock(
+        ctrl.structure, ctrl.gains, sign=ctrl.sign, bias=loop.bias,
+        limits=(loop.ecu.current_low, loop.ecu.current_high),
+        lvdt_gain=1.0 if unity else loop.sensor.gain,
+        lvdt_null=0.0 if unity else loop.sensor.null_position,
+        filter_cutoff=None if (unity or not include_filter or loop.sensor.filter_order != 1)
+        else loop.sensor.filter_cutoff,
+        anti_windup=anti_windup, tracking_time=tracking_time, name=f"{loop.name}_ecu",
+        reference_name=f"{loop.output}_reference", measurement_name=loop.measurement,
+        output_name=loop.actuator)
+
+
+def closed_loop_ode(plant, block: ControllerBlock, *, actuator: str = "current",
+                    measurement: str = "lvdt_signal",
+                    scheduling: Mapping | None = None) -> dict:
+    """Symbolic closed loop of a plant and a controller block: one explicit ODE.
+
+    Parameters
+    ----------
+    plant : plants.model.Plant
+    block : ControllerBlock
+    actuator : str
+        Plant input driven by the block's output.
+    measurement : str
+        Plant output fed to the block's measurement input.
+    scheduling : mapping, optional
+        ``block scheduling input -> (kind, plant signal, factor)`` with kind ``"input"``,
+        ``"output"`` or ``"state"``: the scheduling variable is ``factor`` times that
+        plant signal (e.g. ``{"stroke_fraction": ("output", "piston_position",
+        1/stroke)}``).
+
+    Returns
+    -------
+    dict
+        ``x`` (plant states then block states), ``w`` (reference, then the plant inputs
+        other than the actuator), ``f`` (dx/dt), ``y`` (plant outputs and the current),
+        ``w_names``, ``x_names``, ``y_names``, ``function`` (``(x, w) -> (f, y)``).
+    """
+    xp, up, p = plant.x, plant.u, ca.DM(plant.parameter_vector)
+    ia = plant.input_index(actuator)
+    im = plant.output_index(measurement)
+    others = [n for n in plant.input_names if n != actuator]
+    w_ext = ca.SX.sym("w", 1 + len(others))
+    xc = ca.SX.sym("xc", block.nstates)
+    u_plant = [None] * plant.ninputs
+    for k, n in enumerate(others):
+        u_plant[plant.input_index(n)] = w_ext[1 + k]
+    # the block's current depends on the plant measurement: it must not depend on the
+    # actuator input directly (that would be an algebraic loop)
+    if ca.depends_on(plant.h[im], up[ia]):
+        raise SignalError(f"output {measurement!r} depends directly on {actuator!r}: "
+                          f"algebraic loop")
+    u_tmp = list(u_plant)
+    u_tmp[ia] = ca.SX(0)
+    h0 = ca.substitute(plant.h, ca.vertcat(up, plant.p), ca.vertcat(ca.vertcat(*u_tmp), p))
+    y_meas = h0[im]
+    sched = []
+    for name, _sym in block.scheduling:
+        if not scheduling or name not in scheduling:
+            raise SignalError(f"scheduling input {name!r} of the block is not connected; "
+                              f"pass scheduling={{'{name}': (kind, signal, factor)}}")
+        kind, sig, factor = scheduling[name]
+        if kind == "input":
+            expr = u_plant[plant.input_index(sig)]
+        elif kind == "output":
+            expr = h0[plant.output_index(sig)]
+        elif kind == "state":
+            expr = xp[plant.state_index(sig)]
+        else:
+            raise SignalError(f"scheduling kind {kind!r}: input, output or state")
+        sched.append(factor * expr)
+    dxc, current, _clamped = block.function()(xc, ca.vertcat(w_ext[0], y_meas, *sched))
+    u_plant[ia] = current
+    u_full = ca.vertcat(*u_plant)
+    f_plant = ca.substitute(plant.f, ca.vertcat(up, plant.p), ca.vertcat(u_full, p))
+    h_plant = ca.substitute(plant.h, ca.vertcat(up, plant.p), ca.vertcat(u_full, p))
+    x = ca.vertcat(xp, xc)
+    f = ca.vertcat(f_plant, dxc)
+    y = ca.vertcat(h_plant, current)
+    return {"x": x, "w": w_ext, "f": f, "y": y,
+            "x_names": plant.state_names + [f"{block.name}_{n}" for n in block.state_names],
+            "w_names": [block.input_names[0]] + others,
+            "y_names": plant.output_names + [f"{block.name}_current"],
+            "function": ca.Function("closed_loop", [x, w_ext], [f, y])}
+
+
+def simulate_closed_loop(plant, block: ControllerBlock, t, reference, *, x0=None,
+                         inputs: Mapping | None = None, scheduling: Mapping | None = None,
+                         actuator: str = "current", measurement: str = "lvdt_signal",
+                         rtol: float = 1e-6, atol: float = 1e-8) -> dict:
+    """Simulate plant + block with CVODES on the symbolic closed loop.
+
+    ``reference``: a constant or a callable of time (held constant over each output
+    interval at its midpoint value); ``inputs``: other plant inputs as constants
+    (default nominal). ``x0``: plant state (default nominal state). The integration runs
+    on states scaled by the plant's signal scales.
+
+    Returns
+    -------
+    dict
+        ``time``, ``states`` (n x len(t)), ``outputs`` (named dict of arrays incl. the
+        current), ``reference``.
+    """
+    ode = closed_loop_ode(plant, block, actuator=actuator, measurement=measurement,
+                          scheduling=scheduling)
+    t = np.asarray(t, dtype=float)
+    xp0 = plant.nominal_state() if x0 is None else np.asarray(x0, dtype=float)
+    meas0 = float(plant.output(xp0)[plant.output_index(measurement)])
+    xc0 = block.initial_state(meas0)
+    x0_full = np.concatenate([xp0, xc0])
+    scale = np.concatenate([plant.state_scales(), np.ones(block.nstates)])
+    z = ca.SX.sym("z", ode["x"].shape[0])
+    fz = ca.substitute(ode["f"], ode["x"], z * ca.DM(scale)) / ca.DM(scale)
+    others = ode["w_names"][1:]
+    base = plant.nominal_inputs()
+    wvals = [float((inputs or {}).get(n, base[plant.input_index(n)])) for n in others]
+    # one interval of unit length with time scaling: dz/dtau = dt * f
+    dt = ca.SX.sym("dt")
+    integ = ca.integrator("cl", "cvodes",
+                          {"x": z, "p": ca.vertcat(ode["w"], dt), "ode": dt * fz}, 0.0, 1.0,
+                          {"abstol": atol, "reltol": rtol, "max_num_steps": 200000})
+    xs = np.zeros((len(x0_full), len(t)))
+    xs[:, 0] = x0_full
+    zk = x0_full / scale
+    refs = np.zeros(len(t))
+    ref_fun = reference if callable(reference) else (lambda _t: float(reference))
+    refs[0] = ref_fun(t[0])
+    for k in range(1, len(t)):
+        h = t[k] - t[k - 1]
+        rk = ref_fun(0.5 * (t[k] + t[k - 1]))
+        refs[k] = rk
+        res = integ(x0=zk, p=np.concatenate([[rk], wvals, [h]]))
+        zk = np.asarray(res["xf"]).ravel()
+        xs[:, k] = zk * scale
+    yfun = ode["function"]
+    ys = np.column_stack([np.asarray(yfun(xs[:, k], np.concatenate([[refs[k]], wvals]))[1])
+                          .ravel() for k in range(len(t))])
+    return {"time": t, "states": xs, "reference": refs,
+            "outputs": {n: ys[i] for i, n in enumerate(ode["y_names"])},
+            "state_names": ode["x_names"]}
+

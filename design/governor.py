@@ -1,0 +1,534 @@
+"""Engine outer loop: PT speed governor through the FCU loop, limiters, vane schedules.
+
+- :func:`governor_loop`: a :class:`~design.loops.FeedbackLoop` from fuel demand to PT
+  (output-shaft) speed: a linear engine model (``fuel_flow`` and ``load_torque`` ->
+  ``pt_speed``) behind the closed FCU loop, modelled as a fuel actuator
+  (:func:`fuel_actuator`: a first-order lag at the FCU loop's achieved bandwidth). The
+  governor is tuned with :func:`design.tuning.tune` like the position loops (default
+  spec: BW ~2 rad/s, PM >= 60 deg; NASA TTECTrA tunes its PI loops the same way).
+- :func:`governor_schedule`: governor gains over power (the engine trimmed at fuel
+  fractions with the PT speed held, then linearized exactly).
+- :class:`LimiterSelection`: governor, TIT limiter and HP-speed limiter PIs combined by
+  min selection (then a max with the minimum fuel flow), the AGTF30 arrangement; each
+  non-selected integrator tracks the selected demand (back-calculation), so switching is
+  bumpless. CasADi graph + ``control.NonlinearIOSystem``.
+- :class:`VaneSchedule`: IGV and PTS angle against corrected gas-generator speed
+  ``N_HP / sqrt(T_1 / 288.15 K)``, interpolated and clamped (numbers assumed; see
+  ``docs/design.md``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import casadi as ca
+import control
+import numpy as np
+
+from plants.errors import DesignError
+
+from .ecu import Ecu
+from .loops import FeedbackLoop, select_channels
+from .specs import LoopSpec, default_spec
+from .tuning import Design
+
+__all__ = ["STANDARD_TEMPERATURE", "coupled_available", "coupled_governor_loop",
+           "coupled_governor_schedule", "default_vane_schedules", "engine_linearization",
+           "engine_outer_loop", "fuel_actuator", "governor_loop", "governor_loop_default",
+           "governor_loop_from_plant", "governor_schedule", "limiter_loop", "LimiterSelection",
+           "VaneSchedule"]
+
+STANDARD_TEMPERATURE = 288.15
+
+
+def fuel_actuator(bandwidth: float = 2 * math.pi * 20.0,
+                  fcu_design: Design | None = None) -> control.StateSpace:
+    """The closed FCU loop seen by the governor: ``fuel_demand`` -> ``fuel_flow``, unit
+    DC gain, first-order lag at ``bandwidth`` [rad/s] (or at the achieved bandwidth of
+    ``fcu_design``, when given and stable)."""
+    if fcu_design is not None and fcu_design.metrics.get("stable"):
+        bandwidth = 2 * math.pi * float(fcu_design.metrics["bandwidth_hz"])
+    if not bandwidth > 0:
+        raise DesignError(f"fuel actuator bandwidth={bandwidth}: must be > 0")
+    return control.ss([[-bandwidth]], [[bandwidth]], [[1.0]], [[0.0]],
+                      inputs=["fuel_demand"], outputs=["fuel_flow"],
+                      states=["fcu_loop_lag"], name="fuel_actuator")
+
+
+def _series_actuator(engine: control.StateSpace, actuator: control.StateSpace,
+                     fuel: str, other_inputs: list[str], output: str) -> control.StateSpace:
+    g = select_channels(engine, [fuel] + other_inputs, [output])
+    na, ng = actuator.nstates, g.nstates
+    a = np.zeros((na + ng, na + ng))
+    a[:na, :na] = actuator.A
+    a[na:, :na] = g.B[:, :1] @ actuator.C
+    a[na:, na:] = g.A
+    b = np.zeros((na + ng, 1 + len(other_inputs)))
+    b[:na, :1] = actuator.B
+    b[na:, :1] = g.B[:, :1] @ actuator.D
+    b[na:, 1:] = g.B[:, 1:]
+    c = np.hstack([g.D[:, :1] @ actuator.C, g.C])
+    d = np.hstack([g.D[:, :1] @ actuator.D, g.D[:, 1:]])
+    return control.ss(a, b, c, d, inputs=["fuel_demand"] + other_inputs, outputs=[output],
+                      states=list(actuator.state_labels) + list(g.state_labels),
+                      name="engine_with_fcu")
+
+
+def governor_loop(engine: control.StateSpace, *, actuator: control.StateSpace | None = None,
+                  output: str = "pt_speed", fuel: str = "fuel_flow",
+                  disturbance: str | None = "load_torque", ecu: Ecu | None = None,
+                  bias: float = 0.0, fuel_limits: tuple[float, float] = (0.0, 1.0),
+                  operating_point: Mapping | None = None, name: str = "governor",
+                  ) -> FeedbackLoop:
+    """The governor loop: fuel demand -> (FCU loop) -> engine -> ``output``.
+
+    Parameters
+    ----------
+    engine : control.StateSpace
+        Linear engine, inputs include ``fuel`` (and ``disturbance``), output ``output``.
+    actuator : control.StateSpace, optional
+        ``fuel_demand -> fuel_flow``; default :func:`fuel_actuator`.
+    bias : float
+        Fuel flow at the operating point [kg/s].
+    fuel_limits : (float, float)
+        Fuel demand limits [kg/s] (the ECU's actuator limits for this loop).
+    """
+    actuator = actuator or fuel_actuator()
+    others = [disturbance] if disturbance and disturbance in engine.input_labels else []
+    plant = _series_actuator(engine, actuator, fuel, others, output)
+    ecu = dataclasses.replace(ecu or Ecu(), current_low=fuel_limits[0],
+                              current_high=fuel_limits[1])
+    return FeedbackLoop(name, plant, actuator="fuel_demand", output=output,
+                        disturbance=others[0] if others else None, ecu=ecu, bias=bias,
+                        operating_point=dict(operating_point or {}), output_unit="rad/s",
+                        actuator_unit="kg/s", disturbance_unit="N*m")
+
+
+def engine_linearization(fuel_fraction: float = 1.0, *, plant=None, initial=None,
+                         outputs: Sequence[str] = ("pt_speed", "hp_speed", "tit")):
+    """Trim the engine at ``fuel_fraction`` of its nominal fuel flow with the PT speed
+    held at nominal (the load torque balances it) and linearize exactly.
+
+    Uses the coupled plant ``turboshaft`` when it is registered and has the engine's
+    signals, else ``engine``. Returns ``(sys, op, plant)``; ``sys`` has inputs
+    ``fuel_flow``, ``load_torque`` and the given outputs.
+    """
+    import plants
+    from linearize import linearize, nominal_operating_point, trim
+
+    if plant is None:
+        plant = plants.load("engine")
+    nominal = nominal_operating_point(plant)
+    pt = float(nominal.state("pt_speed"))
+    wf0 = float(nominal.input("fuel_flow"))
+    if not 0.1 <= fuel_fraction <= 1.2:
+        raise DesignError(f"fuel_fraction={fuel_fraction}: use 0.1 .. 1.2 of nominal")
+    op = trim(plant, fix={"pt_speed": pt, "fuel_flow": fuel_fraction * wf0},
+              free=["load_torque"], initial=initial or nominal)
+    sys = linearize(plant, op, inputs=["fuel_flow", "load_torque"], outputs=list(outputs))
+    return sys, op, plant
+
+
+def governor_loop_from_plant(point: Mapping | None = None, *, plant=None,
+                             actuator: control.StateSpace | None = None,
+                             ecu: Ecu | None = None) -> FeedbackLoop:
+    """The governor loop at ``point = {"fuel_fraction": f}`` (default 1: rated power),
+    on the exact linearization of the engine plant."""
+    point = dict(point or {})
+    unknown = set(point) - {"fuel_fraction"}
+    if unknown:
+        raise DesignError(f"loop governor: unknown scheduling variable(s) "
+                          f"{', '.join(sorted(unknown))}; use fuel_fraction")
+    frac = float(point.get("fuel_fraction", 1.0))
+    sys, op, plant = engine_linearization(frac, plant=plant)
+    wf = float(op.input("fuel_flow"))
+    sig = plant.signal("fuel_flow")
+    high = sig.high if sig.high is not None else 2.0 * wf / max(frac, 1e-3)
+    info = {"fuel_fraction": frac, "fuel_flow": wf,
+            "power": float(op.output("shaft_power")),
+            "pt_speed": float(op.state("pt_speed")),
+            "load_torque": float(op.input("load_torque"))}
+    return governor_loop(select_channels(sys, ["fuel_flow", "load_torque"], ["pt_speed"]),
+                         actuator=actuator, ecu=ecu, bias=wf,
+                         fuel_limits=(sig.low or 0.0, high), operating_point=info)
+
+
+def coupled_governor_schedule(fuel_currents: Sequence[float] = (0.45, 0.55, 0.6473),
+                              spec: LoopSpec | None = None, structure: str = "pi"):
+    """Governor gains over power on the coupled plant (inner loops closed at each
+    point), scheduled against the trimmed shaft power [W]."""
+    from .scheduling import schedule_from_models
+
+    spec = spec or default_spec("governor")
+    loops, op = {}, None
+    for fc in sorted(fuel_currents, reverse=True):  # continuation from rated power
+        r = coupled_governor_loop(fc, initial=op)
+        op = r["operating_point"]
+        loops[(r["loop"].operating_point["power"],)] = r["loop"]
+    return schedule_from_models(loops, {"power": sorted(k[0] for k in loops)}, spec,
+                                structure, "governor")
+
+
+def governor_schedule(fuel_fractions: Sequence[float] = (0.5, 0.75, 1.0),
+                      spec: LoopSpec | None = None, structure: str = "pi", *, plant=None,
+                      actuator: control.StateSpace | None = None):
+    """Governor gains scheduled over power on the engine plant (FCU loop as a lag): trim
+    and linearize at each fuel fraction, tune, and schedule against the trimmed shaft
+    power [W]."""
+    import plants
+
+    from .scheduling import schedule_from_models
+
+    plant = plant or plants.load("engine")
+    spec = spec or default_spec("governor")
+    loops, op = {}, None
+    for frac in sorted(fuel_fractions, reverse=True):  # continuation from rated power
+        sys, op, _ = engine_linearization(frac, plant=plant, initial=op)
+        wf = float(op.input("fuel_flow"))
+        sig = plant.signal("fuel_flow")
+        power = float(op.output("shaft_power"))
+        loop = governor_loop(select_channels(sys, ["fuel_flow", "load_torque"],
+                                             ["pt_speed"]),
+                             actuator=actuator, bias=wf,
+                             fuel_limits=(sig.low or 0.0, sig.high or 3.0 * wf),
+                             operating_point={"power": power, "fuel_fraction": frac})
+        loops[(power,)] = loop
+    grid = {"power": sorted(k[0] for k in loops)}
+    return schedule_from_models(loops, grid, spec, structure, "governor")
+
+
+def limiter_loop(engine: control.StateSpace, output: str, *, actuator=None, bias=0.0,
+                 fuel_limits=(0.0, 1.0), name: str | None = None) -> FeedbackLoop:
+    """A limiter loop (``output`` = ``tit`` or ``hp_speed``) on the same fuel path."""
+    return governor_loop(engine, actuator=actuator, output=output, disturbance=None,
+                         bias=bias, fuel_limits=fuel_limits, name=name or f"{output}_limiter")
+
+
+class LimiterSelection:
+    """Governor + limiters by min/max selection, as a CasADi graph and an ``nlsys``.
+
+    Parameters
+    ----------
+    loops : mapping
+        ``name -> (kp, ki, sense)``: PI gains [kg/s per unit, per unit-second] acting on
+        ``limit - signal`` (``sense = +1``, the usual: the demand falls when the signal
+        rises) for each limiter, and on ``reference - signal`` for the governor (name
+        ``"governor"``, first).
+    fuel_min, fuel_max : float
+        Demand limits [kg/s] (the max selection with ``fuel_min`` is the minimum-fuel
+        (flame-out) limiter).
+    bias : float
+        Fuel flow at the operating point the gains were designed at [kg/s].
+    tracking_time : float
+        Back-calculation time constant of the non-selected integrators [s].
+
+    Notes
+    -----
+    Inputs: ``pt_speed_reference``, then for each loop its measured signal, then each
+    limiter's limit value (``<name>_limit``). Output: ``fuel_demand``, and ``selected``
+    (index of the active loop). Demand: ``w = max(fuel_min, min(w_gov, w_tit, w_nhp))``
+    clipped to ``fuel_max``; each PI ``w_j = bias + kp_j e_j + q_j`` with
+    ``dq_j/dt = ki_j e_j + (w - w_j)/T_t``.
+    """
+
+    def __init__(self, loops: Mapping[str, tuple[float, float, int]], *, fuel_min: float,
+                 fuel_max: float, bias: float, tracking_time: float = 0.2,
+                 signals: Mapping[str, str] | None = None):
+        if "governor" not in loops:
+            raise DesignError("LimiterSelection needs a 'governor' loop")
+        if not fuel_max > fuel_min:
+            raise DesignError("LimiterSelection: fuel_max must exceed fuel_min")
+        names = ["governor"] + [n for n in loops if n != "governor"]
+        signals = dict(signals or {})
+        sig_names = [signals.get(n, "pt_speed" if n == "governor" else n.replace(
+            "_limiter", "")) for n in names]
+        ref = ca.SX.sym("pt_speed_reference")
+        meas = [ca.SX.sym(s) for s in sig_names]
+        limits = [ca.SX.sym(f"{n}_limit") for n in names[1:]]
+        q = ca.SX.sym("q", len(names))
+        demands, errors = [], []
+        for k, n in enumerate(names):
+            kp, ki, sense = loops[n]
+            target = ref if k == 0 else limits[k - 1]
+            e = sense * (target - meas[k])
+            errors.append(e)
+            demands.append(bias + kp * e + q[k])
+        sel = demands[0]
+        for w in demands[1:]:
+            sel = ca.fmin(sel, w)
+        w_out = ca.fmin(ca.fmax(sel, fuel_min), fuel_max)
+        index = ca.SX(0)
+        for k in range(1, len(names)):
+            index = ca.if_else(demands[k] <= w_out + 1e-12, ca.SX(k), index)
+        rhs = ca.vertcat(*[loops[n][1] * errors[k] + (w_out - demands[k]) / tracking_time
+                           for k, n in enumerate(names)])
+        self.names = names
+        self.input_names = ["pt_speed_reference"] + sig_names + [f"{n}_limit"
+                                                                for n in names[1:]]
+        self.output_names = ["fuel_demand", "selected"]
+        self.state_names = [f"{n}_integral" for n in names]
+        self.x = q
+        self.u = ca.vertcat(ref, *meas, *limits)
+        self.f, self.h = rhs, ca.vertcat(w_out, index)
+        self._fun = ca.Function("limiter_selection", [self.x, self.u], [self.f, self.h],
+                                ["x", "u"], ["dx", "y"])
+
+    def function(self) -> ca.Function:
+        return self._fun
+
+    def nlsys(self) -> control.NonlinearIOSystem:
+        fun = self._fun
+        return control.nlsys(lambda t, x, u, params=None: np.asarray(fun(x, u)[0]).ravel(),
+                             lambda t, x, u, params=None: np.asarray(fun(x, u)[1]).ravel(),
+                             inputs=self.input_names, outputs=self.output_names,
+                             states=self.state_names, name="limiter_selection")
+
+
+@dataclass(frozen=True)
+class VaneSchedule:
+    """A vane angle scheduled against corrected gas-generator speed.
+
+    Attributes
+    ----------
+    name : str
+        ``"igv"`` or ``"pts"``.
+    corrected_speed : tuple of float
+        Increasing corrected HP speed breakpoints [rad/s].
+    angle : tuple of float
+        Vane angle at each breakpoint [rad]. Outside: clamped (a flag says so).
+    """
+
+    name: str
+    corrected_speed: tuple
+    angle: tuple
+
+    def __post_init__(self):
+        n = np.asarray(self.corrected_speed, dtype=float)
+        if n.size != len(self.angle) or n.size < 2 or np.any(np.diff(n) <= 0):
+            raise DesignError(f"vane schedule {self.name}: needs >= 2 increasing speed "
+                              f"breakpoints, one angle each")
+
+    @staticmethod
+    def corrected(speed: float, inlet_temperature: float) -> float:
+        """``N / sqrt(T_1 / 288.15 K)`` [rad/s]."""
+        return speed / math.sqrt(inlet_temperature / STANDARD_TEMPERATURE)
+
+    def __call__(self, corrected_speed: float, warn: bool = True) -> tuple[float, bool]:
+        """Angle [rad] at a corrected speed and whether it was clamped."""
+        n = np.asarray(self.corrected_speed, dtype=float)
+        clamped = not (n[0] <= corrected_speed <= n[-1])
+        if clamped and warn:
+            warnings.warn(f"vane schedule {self.name}: corrected speed {corrected_speed:.4g} "
+                          f"rad/s outside [{n[0]:.4g}, {n[-1]:.4g}]; angle clamped",
+                          stacklevel=2)
+        return float(np.interp(corrected_speed, n, self.angle)), clamped
+
+    def casadi(self, corrected_speed):
+        """The schedule as a CasADi expression (clamped, linear)."""
+        n = [float(v) for v in self.corrected_speed]
+        f = ca.interpolant(f"{self.name}_schedule", "linear", [n],
+                           [float(a) for a in self.angle])
+        return f(ca.fmin(ca.fmax(corrected_speed, n[0]), n[-1]))
+
+
+def default_vane_schedules(design_corrected_speed: float) -> dict[str, VaneSchedule]:
+    """Assumed schedules (no public data for this engine): IGV from 35 deg (closed,
+    high swirl) at 70 % to the 15 deg design setting at 95 % corrected speed and above;
+    PTS from +10 deg at 70 % to 0 deg (design) at 95 % and above (shifts work to the gas
+    generator at part speed). ``design_corrected_speed`` [rad/s] is 100 %."""
+    pct = np.array([0.5, 0.7, 0.85, 0.95, 1.1]) * design_corrected_speed
+    deg = math.radians
+    return {"igv": VaneSchedule("igv", tuple(pct), tuple(deg(a) for a in
+                                                          (35, 35, 24, 15, 15))),
+            "pts": VaneSchedule("pts", tuple(pct), tuple(deg(a) for a in
+                                                          (10, 10, 5, 0, 0)))}
+
+
+def engine_outer_loop(fuel_fraction: float = 1.0, *, plant=None, spec: LoopSpec | None = None,
+                      limiter_spec: LoopSpec | None = None, actuator=None,
+                      tracking_time: float = 0.2) -> dict:
+    """Governor and TIT / HP-speed limiters tuned on one engine linearization, combined
+    by min/max selection.
+
+    The governor is tuned to ``spec`` (default :func:`design.specs.default_spec`
+    ``("governor")``), each limiter to ``limiter_spec`` (default: PM >= 60 deg,
+    GM >= 10 dB, BW >= 1 rad/s, steady error <= 0.1 %: a limiter must hold its limit
+    without overshooting it much, so it is not faster than the governor). Limits: the
+    plant's ``tit_limit`` and ``hp_speed_limit`` parameters.
+
+    Returns
+    -------
+    dict
+        ``designs`` (name -> Design), ``selection`` (:class:`LimiterSelection`),
+        ``limits`` (name -> value), ``operating_point``.
+    """
+    from .tuning import tune
+
+    sys, op, plant = engine_linearization(fuel_fraction, plant=plant)
+    wf = float(op.input("fuel_flow"))
+    sig = plant.signal("fuel_flow")
+    limits_fuel = (sig.low or 0.0, sig.high or 3.0 * wf)
+    spec = spec or default_spec("governor")
+    limiter_spec = limiter_spec or LoopSpec(bandwidth=1.0, phase_margin_deg=60.0,
+                                            gain_margin_db=10.0, steady_state_error=1e-3)
+    designs = {"governor": tune(governor_loop_from_plant({"fuel_fraction": fuel_fraction},
+                                                         plant=plant, actuator=actuator),
+                                spec, "pi")}
+    for out in ("tit", "hp_speed"):
+        loop = limiter_loop(select_channels(sys, ["fuel_flow"], [out]), out,
+                            actuator=actuator, bias=wf, fuel_limits=limits_fuel)
+        designs[f"{out}_limiter"] = tune(loop, limiter_spec, "pi")
+    gains = {k: (d.controller.gains["kp"], d.controller.gains["ki"], 1)
+             for k, d in designs.items()}
+    limits = {"tit_limiter": float(plant.params.tit_limit),
+              "hp_speed_limiter": float(plant.params.hp_speed_limit)}
+    selection = LimiterSelection(gains, fuel_min=limits_fuel[0],
+                                 fuel_max=limits_fuel[1], bias=wf,
+                                 tracking_time=tracking_time,
+                                 signals={"governor": "pt_speed", "tit_limiter": "tit",
+                                          "hp_speed_limiter": "hp_speed"})
+    return {"designs": designs, "selection": selection, "limits": limits,
+            "operating_point": op}
+
+
+def _inner_loop_blocks(design, actuator: str, output: str, tag: str) -> tuple[list, str]:
+    """Continuous blocks of a tuned inner loop on a MIMO plant: sensor, error sum,
+    controller, delay (Pade); returns the blocks and the reference input's name."""
+    loop = design.loop
+    ref = f"{tag}_reference"
+    k = 1.0 if loop.unity_sensor else loop.sensor.gain
+    h = loop.sensor_model()
+    sensor = control.ss(h.A, h.B, h.C, h.D, inputs=[output], outputs=[f"{tag}_measurement"],
+                        name=f"{tag}_sensor")
+    err = control.summing_junction(inputs=[f"{tag}_reference_signal",
+                                           f"-{tag}_measurement"],
+                                   outputs=f"{tag}_error", name=f"{tag}_sum")
+    gain = control.ss([], [], [], [[k]], inputs=[ref], outputs=[f"{tag}_reference_signal"],
+                      name=f"{tag}_ref_gain")
+    c = design.controller.continuous()
+    ctrl = control.ss(c.A, c.B, c.C, c.D, inputs=[f"{tag}_error"],
+                      outputs=[f"{tag}_command"], name=f"{tag}_controller")
+    dl = loop.ecu.delay_model()
+    delay = control.ss(dl.A, dl.B, dl.C, dl.D, inputs=[f"{tag}_command"], outputs=[actuator],
+                       name=f"{tag}_delay")
+    return [sensor, err, gain, ctrl, delay], ref
+
+
+def coupled_governor_loop(fuel_current: float | None = None, *, plant=None,
+                          fcu_spec: LoopSpec | None = None,
+                          ehsa_spec: LoopSpec | None = None, initial=None) -> dict:
+    """The governor loop on the coupled ``turboshaft`` plant, through the FCU loop.
+
+    1. Trim the coupled plant with the IGV and PTS pistons held at their nominal strokes
+       (their currents free) and the PT speed at nominal (the load torque free) at
+       ``fuel_current`` (default nominal) and linearize it exactly (48 states): inputs
+       FCU, IGV and PTS currents and the load torque.
+    2. Tune the FCU metering-valve loop and both EHSA loops on their channels of the
+       coupled model (default specs; the EHSAs' load-force spec is dropped, the coupled
+       plant has no load-force input).
+    3. Close the three inner loops (continuous: Pade delay + ZOH) and scale the FCU
+       reference by the metering characteristic's local slope, so the governor's input
+       is a fuel-flow demand [kg/s]: the governor loop is ``fuel_demand`` and
+       ``load_torque`` -> ``pt_speed``.
+
+    Returns
+    -------
+    dict
+        ``loop`` (FeedbackLoop for :func:`design.tuning.tune`), ``inner`` (name ->
+        Design), ``operating_point``, ``fuel_per_valve_position`` [kg/(s m)].
+    """
+    import plants
+    from linearize import linearize, nominal_operating_point, trim
+
+    from .tuning import tune
+
+    plant = plant or plants.load("turboshaft")
+    fix = dict(plant.held_states)
+    nominal = nominal_operating_point(plant) if initial is None else initial
+    fix["engine_pt_speed"] = float(nominal.state("engine_pt_speed"))
+    if fuel_current is not None:
+        if not 0.0 < fuel_current <= 1.0:
+            raise DesignError(f"fuel_current={fuel_current}: must lie in (0, 1] A")
+        fix["fuel_current"] = float(fuel_current)
+    op = trim(plant, fix=fix, free=["igv_current", "pts_current", "load_torque"],
+              initial=initial)
+    outputs = ["fcu_metering_valve_position", "engine_pt_speed", "fuel_mass_flow",
+               "igv_piston_position", "pts_piston_position"]
+    acts = ["fuel_current", "igv_current", "pts_current"]
+    sys = linearize(plant, op, inputs=acts + ["load_torque"], outputs=outputs)
+    prm = plant.params
+    fcu_spec = fcu_spec or default_spec("fcu")
+    ehsa_spec = ehsa_spec or default_spec("igv").replace(load_error=None)
+
+    def sensor_of(part):
+        sub = getattr(prm, part) if hasattr(prm, part) else None
+        if sub is None:
+            sub = plants.default_parameters(part)
+        from .ecu import Lvdt
+
+        return Lvdt(gain=sub.lvdt_gain, null_position=sub.lvdt_null_position)
+
+    specs = {"fcu": ("fuel_current", "fcu_metering_valve_position", fcu_spec),
+             "igv": ("igv_current", "igv_piston_position", ehsa_spec),
+             "pts": ("pts_current", "pts_piston_position", ehsa_spec)}
+    inner, blocks, refs = {}, [], {}
+    for tag, (act, out, spec) in specs.items():
+        loop = FeedbackLoop(tag, sys, actuator=act, output=out, sensor=sensor_of(tag),
+                            bias=float(op.input(act)))
+        inner[tag] = tune(loop, spec)
+        b, refs[tag] = _inner_loop_blocks(inner[tag], act, out, tag)
+        blocks += b
+    plant_block = control.ss(sys.A, sys.B, sys.C, sys.D, inputs=acts + ["load_torque"],
+                             outputs=outputs, name="turboshaft")
+    closed = control.interconnect([plant_block] + blocks,
+                                  inplist=[refs["fcu"], "load_torque"],
+                                  outlist=["engine_pt_speed", "fuel_mass_flow"],
+                                  inputs=["fcu_reference", "load_torque"],
+                                  outputs=["pt_speed", "fuel_mass_flow"],
+                                  check_unused=False)
+    closed = control.ss(closed)
+    dc = np.asarray(control.dcgain(closed))
+    slope = float(dc[1, 0])            # fuel mass flow per metre of valve reference
+    if not (np.isfinite(slope) and slope > 0):
+        raise DesignError(f"coupled governor: metering slope {slope!r} kg/(s m) is not "
+                          f"positive")
+    b = closed.B.copy()
+    b[:, 0] /= slope
+    gov_plant = control.ss(closed.A, b, closed.C[:1], closed.D[:1] * np.array([1 / slope, 1]),
+                           inputs=["fuel_demand", "load_torque"], outputs=["pt_speed"],
+                           name="turboshaft_with_inner_loops")
+    wf = float(op.output("fuel_mass_flow"))
+    info = {"fuel_current": float(op.input("fuel_current")), "fuel_flow": wf,
+            "power": float(op.output("engine_shaft_power")),
+            "pt_speed": float(op.output("engine_pt_speed"))}
+    loop = FeedbackLoop("governor", gov_plant, actuator="fuel_demand", output="pt_speed",
+                        disturbance="load_torque", bias=wf, operating_point=info,
+                        output_unit="rad/s", actuator_unit="kg/s", disturbance_unit="N*m",
+                        ecu=Ecu(current_low=0.0, current_high=3.0 * wf))
+    return {"loop": loop, "inner": inner, "operating_point": op,
+            "fuel_per_valve_position": slope}
+
+
+def coupled_available() -> bool:
+    """True when the coupled ``turboshaft`` plant is registered."""
+    import plants
+
+    return "turboshaft" in plants.available()
+
+
+def governor_loop_default(point: Mapping | None = None) -> FeedbackLoop:
+    """The governor loop the command line uses: on the coupled plant through the closed
+    FCU, IGV and PTS loops (``{"fuel_current": A}``) when ``turboshaft`` is registered,
+    else on the engine with the FCU loop as a lag (``{"fuel_fraction": f}``)."""
+    point = dict(point or {})
+    if "fuel_fraction" in point or not coupled_available():
+        return governor_loop_from_plant(point)
+    unknown = set(point) - {"fuel_current"}
+    if unknown:
+        raise DesignError(f"loop governor: unknown scheduling variable(s) "
+                          f"{', '.join(sorted(unknown))}; use fuel_current or fuel_fraction")
+    return coupled_governor_loop(point.get("fuel_current"))["loop"]

@@ -1,0 +1,92 @@
+"""Bode and step analysis of each ECU loop (FCU, IGV, PTS) and of the governor.
+
+For every loop: trim + exact linearization at the nominal point, tuning to the default
+spec of ARCHITECTURE.md 5, then a figure with the Bode plot of the loop transfer L
+(continuous Pade model and exactly sampled), |S| and |T|, and the reference step of the
+sampled loop; the margins and the spec table are printed.
+
+Run: ``python examples/loop_analysis.py --outdir figures [--loops igv,pts]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import control  # noqa: E402
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from design import build_loop, default_spec, tune  # noqa: E402
+from design.analysis import frequency_grid  # noqa: E402
+
+
+def analyse(name: str, outdir: Path) -> dict:
+    loop = build_loop(name)
+    design = tune(loop, default_spec(name))
+    print(design.summary())
+    lp = design.loop
+    w_c = frequency_grid(lp, 800, discrete=False)
+    w_d = frequency_grid(lp, 800, discrete=True)
+    lc = np.squeeze(lp.loop_transfer(False)(1j * w_c))
+    ld_sys = lp.loop_transfer(True)
+    ld = np.squeeze(ld_sys(np.exp(1j * w_d * ld_sys.dt)))
+    s = np.squeeze(lp.sensitivity(True)(np.exp(1j * w_d * ld_sys.dt)))
+    t = np.squeeze(lp.complementary_sensitivity(True)(np.exp(1j * w_d * ld_sys.dt)))
+    cl = lp.closed_loop(True)
+    horizon = max(0.05, 8.0 / (2 * math.pi * max(design.metrics["bandwidth_hz"], 1e-3)))
+    time = np.arange(0.0, horizon, lp.ecu.sample_time)
+    step = control.step_response(cl[0, 0], time)
+
+    fig, ax = plt.subplots(2, 2, figsize=(11, 7))
+    hz_c, hz_d = w_c / (2 * math.pi), w_d / (2 * math.pi)
+    ax[0, 0].semilogx(hz_c, 20 * np.log10(np.abs(lc)), label="L continuous (Pade)")
+    ax[0, 0].semilogx(hz_d, 20 * np.log10(np.abs(ld)), "--", label="L sampled (exact)")
+    ax[0, 0].axhline(0, color="k", lw=0.5)
+    ax[0, 0].set_ylabel("|L| [dB]")
+    ax[0, 0].legend(fontsize=8)
+    ax[1, 0].semilogx(hz_c, np.degrees(np.unwrap(np.angle(lc))))
+    ax[1, 0].semilogx(hz_d, np.degrees(np.unwrap(np.angle(ld))), "--")
+    ax[1, 0].axhline(-180, color="k", lw=0.5)
+    ax[1, 0].set_ylabel("phase L [deg]")
+    ax[1, 0].set_xlabel("frequency [Hz]")
+    ax[0, 1].semilogx(hz_d, 20 * np.log10(np.abs(s)), label="|S|")
+    ax[0, 1].semilogx(hz_d, 20 * np.log10(np.abs(t)), label="|T|")
+    ax[0, 1].set_ylabel("[dB]")
+    ax[0, 1].legend(fontsize=8)
+    ax[1, 1].plot(step.time, np.squeeze(step.outputs))
+    ax[1, 1].set_xlabel("time [s]")
+    ax[1, 1].set_ylabel(f"{lp.output} / reference step")
+    for a in ax.ravel():
+        a.grid(True, alpha=0.3)
+    m = design.metrics
+    fig.suptitle(f"{name}: {design.controller.describe()} | PM {m['phase_margin_deg']:.1f} "
+                 f"deg, GM {m['gain_margin_db']:.1f} dB, BW {m['bandwidth_hz']:.2f} Hz")
+    fig.tight_layout()
+    outdir.mkdir(parents=True, exist_ok=True)
+    path = outdir / f"loop_{name}.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return {"loop": name, "figure": str(path), "met": design.met, **m}
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--outdir", default="figures", help="where to write the PNGs")
+    parser.add_argument("--loops", default="fcu,igv,pts,governor",
+                        help="comma-separated loops")
+    args = parser.parse_args(argv)
+    results = [analyse(n.strip(), Path(args.outdir)) for n in args.loops.split(",")
+               if n.strip()]
+    for r in results:
+        print(f"{r['loop']:9s} met={r['met']!s:5s} PM={r['phase_margin_deg']:.1f} deg "
+              f"GM={r['gain_margin_db']:.1f} dB BW={r['bandwidth_hz']:.2f} Hz -> {r['figure']}")
+    return results
+
+
+if __name__ == "__main__":
+    main()
