@@ -48,9 +48,12 @@ def control_response_capped(plant_name, t, inputs, x0, method, rtol, atol, cap_s
     proc = mp.Process(target=_worker, args=(queue, plant_name, t, inputs, x0, method, rtol,
                                             atol))
     proc.start()
-    proc.join(cap_s)
+    # read before joining: a child with a large result blocks until the queue is drained
+    try:
+        result = queue.get(timeout=cap_s)
+    except Exception:  # queue.Empty: the cap was hit
+        result = (None, None)
     if proc.is_alive():
         proc.terminate()
-        proc.join()
-        return None, None
-    return queue.get()
+    proc.join()
+    return result

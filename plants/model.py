@@ -172,6 +172,22 @@ class ModelBuilder:
             raise SignalError(f"set_rhs: state {state_name!r} already has a right-hand side")
         root._rhs[state_name] = ca.SX(expr)
 
+    def set_guess(self, guesses: Mapping[str, float]) -> None:
+        """Replace the nominal (initial-guess) values of declared states, by full name.
+
+        Coupled plants use it to start the nominal-state solve from their parts' own
+        steady states; names not declared are an error.
+        """
+        import dataclasses
+
+        root = self._root
+        unknown = [k for k in guesses if k not in root._taken["state"]]
+        if unknown:
+            raise SignalError(f"set_guess: unknown state {unknown[0]!r}")
+        root._states[:] = [(dataclasses.replace(sig, nominal=float(guesses[sig.name]))
+                            if sig.name in guesses else sig, sym)
+                           for sig, sym in root._states]
+
     def hold_for_nominal(self, **values: float) -> None:
         """States held at these values (SI) when the nominal initial state is solved.
 

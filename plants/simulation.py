@@ -105,9 +105,10 @@ def _integrator(plant, tgrid: np.ndarray, rtol: float, atol: float, max_steps: i
 
 
 def _output_map(plant, n: int):
+    """``h`` mapped over ``n`` samples, the parameters passed once (not repeated)."""
     cache = plant.__dict__.setdefault("_output_maps", {})
     if n not in cache:
-        cache[n] = plant.h_function.map(n)
+        cache[n] = plant.h_function.map("h_map", "serial", n, [2], [])
     return cache[n]
 
 
@@ -138,7 +139,7 @@ def simulate(plant, t, inputs=None, x0=None, *, rtol=1e-6, atol=1e-8, max_steps=
     if z is None or not np.all(np.isfinite(z)):
         _raise_failure(plant, t, x_init, u_mid, p, rtol, atol, max_steps)
     x = np.hstack([x_init[:, None], z * scale[:, None]])
-    y = np.asarray(_output_map(plant, t.size)(x, u_samples, np.repeat(p[:, None], t.size, axis=1)))
+    y = np.asarray(_output_map(plant, t.size)(x, u_samples, p))
     if not np.all(np.isfinite(y)):
         k = int(np.flatnonzero(~np.all(np.isfinite(y), axis=0))[0])
         bad = plant.output_names[int(np.flatnonzero(~np.isfinite(y[:, k]))[0])]

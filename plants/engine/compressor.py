@@ -1,0 +1,118 @@
+"""Compressors by stage stacking, and the duct inertia that carries their flow (eqs 7-15).
+
+The seed computes a compressor as ``N`` similar stages in one formula (eqs 7, 10). Here
+the stages are stacked: each stage's exit total state is the next one's inlet, so density,
+axial velocity and incidence change from stage to stage. The flow through a compressor is
+a state of a Greitzer-type duct (``d mdot/dt = A/L (p_delivered - p_downstream)``): the
+characteristic ``p_delivered(mdot, N)`` is then only evaluated, never inverted, and the
+engine stays an explicit ODE.
+"""
+
+import casadi as ca
+
+from ..elements.smooth import smooth_positive
+from .compressor_stage import axial_stage, radial_stage
+from .thermo import compressor_efficiency
+
+__all__ = ["axial_compressor", "centrifugal_stage", "duct_flow_rate", "stage_inlet_area"]
+
+
+def stage_inlet_area(first_area, contraction, stage_index):
+    """Annulus area of stage ``k`` (0-based): ``A_k = A_1 c^k`` [m^2], a geometric
+    contraction that keeps the axial velocity nearly constant as density rises."""
+    return first_area * contraction**stage_index
+
+
+def axial_compressor(mdot, omega, p_in, T_in, inlet_angle, *, stages, mean_radius,
+                     first_area, contraction, rotor_inlet_angle, rotor_outlet_angle,
+                     stator_inlet_angle, stator_outlet_angle, work_done_factor,
+                     stage_efficiency, friction_group, cp, gamma):
+    """An ``N``-stage axial compressor by stage stacking (seed eqs 1-9 and 10, 12-13).
+
+    Notes
+    -----
+    Stage ``k`` takes the exit total state of stage ``k-1``. The first stage's inlet flow
+    angle is ``inlet_angle`` (for the LPC: the IGV, ``alpha_1 = pi/2 - theta_IGV``); the
+    later stages see the upstream stator's exit angle ``stator_outlet_angle``. The
+    overall work is the sum of the stage works; the efficiency is eq 8 solved for
+    ``eta``: ``eta = c_p T_o1 (pi^((gamma-1)/gamma) - 1) / W``, the exit temperature
+    eq 9 (``T_x = T_o1 + W / c_p``).
+
+    Parameters
+    ----------
+    stages : int
+        Number of stages (a Python int: it sets the graph).
+    Other parameters
+        As :func:`plants.engine.compressor_stage.axial_stage`.
+
+    Returns
+    -------
+    dict
+        ``p_out``, ``T_out``, ``pressure_ratio``, ``work`` [J/kg], ``torque`` [N m],
+        ``efficiency``, ``first_stage`` (the dict of stage 1, with its ``incidence``).
+    """
+    p, T = p_in, T_in
+    work = 0.0
+    torque = 0.0
+    first = None
+    alpha = inlet_angle
+    for k in range(int(stages)):
+        st = axial_stage(mdot, omega, p, T, alpha, mean_radius=mean_radius,
+                         area=stage_inlet_area(first_area, contraction, k),
+                         rotor_inlet_angle=rotor_inlet_angle,
+                         rotor_outlet_angle=rotor_outlet_angle,
+                         stator_inlet_angle=stator_inlet_angle,
+                         work_done_factor=work_done_factor,
+                         stage_efficiency=stage_efficiency, friction_group=friction_group,
+                         cp=cp, gamma=gamma)
+        first = st if first is None else first
+        p, T = st["p_out"], st["T_out"]
+        work = work + st["work"]
+        torque = torque + st["torque"]
+        alpha = stator_outlet_angle
+    pr = p / p_in
+    return {"p_out": p, "T_out": T, "pressure_ratio": pr, "work": work, "torque": torque,
+            "efficiency": compressor_efficiency(cp, T_in, pr, gamma, work),
+            "first_stage": first}
+
+
+def centrifugal_stage(mdot, omega, p_in, T_in, inlet_angle, **geometry):
+    """The radial HPC stage as a compressor (seed eqs 11, 14-15): the stage of
+    :func:`plants.engine.compressor_stage.radial_stage` with its efficiency (eq 14 solved
+    for ``eta``). Keyword arguments as there."""
+    st = radial_stage(mdot, omega, p_in, T_in, inlet_angle, **geometry)
+    st["efficiency"] = compressor_efficiency(geometry["cp"], T_in, st["pressure_ratio"],
+                                             geometry["gamma"], st["work"])
+    return st
+
+
+def duct_flow_rate(area_over_length, p_delivered, p_downstream, mdot=None,
+                   reverse_cutoff=None, dp_smoothing=100.0):
+    """Compressor duct momentum (Greitzer): ``d mdot/dt = (A/L) (p_delivered - p_down)``
+    [kg/s^2], optionally without flow reversal.
+
+    Notes
+    -----
+    Not in the seed (which computes the compressors quasi-statically). ``A/L`` [m] is the
+    flow area over the length of the duct whose air is accelerated; with the plenum
+    downstream it forms the Helmholtz resonator of Greitzer's surge model, stable while
+    the characteristic slope ``d p_delivered / d mdot`` is negative.
+
+    With ``mdot`` and ``reverse_cutoff`` given, a decelerating pressure difference acts
+    through the factor ``s = (1 + tanh(2 (mdot - m_0) / m_0)) / 2`` (1 at any real flow,
+    1.8 % at zero flow, vanishing below)::
+
+        d mdot/dt = (A/L) [ (dp)+ - (-dp)+ s(mdot) ]
+
+    so the flow decays toward zero but does not reverse: the stage model is a
+    forward-flow mean line, and deep surge with reverse flow is outside the modelled
+    range (a surge there is a flow collapse to about zero and a recovery, flagged by the
+    surge margins). At the design flow ``s = 1`` to machine precision; at a steady state
+    the split of ``dp`` into its smooth positive and negative parts cancels exactly.
+    """
+    dp = p_delivered - p_downstream
+    if mdot is None or reverse_cutoff is None:
+        return area_over_length * dp
+    s = 0.5 * (1.0 + ca.tanh(2.0 * (mdot - reverse_cutoff) / reverse_cutoff))
+    return area_over_length * (smooth_positive(dp, dp_smoothing)
+                               - smooth_positive(-dp, dp_smoothing) * s)

@@ -1,0 +1,214 @@
+"""Mean-line compressor stages: velocity triangles, Euler work and losses (seed eqs 1-6).
+
+Angles follow the seed: absolute (``alpha``) and relative (``beta``) flow or blade angles
+measured from the tangential direction, so ``cot`` gives tangential over axial velocity.
+Densities are stagnation densities at the stage inlet (the ``rho_o1`` of eqs 4-5), which
+is the seed's simplification (no static-state iteration, so the stage stays explicit).
+"""
+
+import casadi as ca
+
+from ..elements.smooth import smooth_abs
+from .thermo import gas_constant, pressure_ratio_from_isentropic_work, stagnation_density
+
+__all__ = [
+    "isentropic_stage_work",
+    "axial_velocity",
+    "euler_work",
+    "incidence_loss",
+    "friction_loss",
+    "rotor_incidence",
+    "axial_stage",
+    "radial_stage",
+]
+
+
+def isentropic_stage_work(euler, losses, stage_efficiency, work_done_factor=1.0,
+                          smoothing=10.0):
+    """Isentropic enthalpy rise of a stage [J/kg] (seed eqs 6-7).
+
+    Notes
+    -----
+    .. math:: \\Delta h_{is} = \\lambda\\left[\\Delta h_E - \\Delta h_i - \\Delta h_f
+              - (1 - \\eta_s)\\,|\\Delta h_E|\right]
+
+    the Euler work less the incidence and friction losses and a profile loss, the
+    fraction ``1 - eta_s`` of the Euler work. Deviation from the seed, which writes
+    ``eta_s lambda (Delta h_E - Delta h_loss)``: the two agree to first order in the
+    losses, but the seed's form applied to a stage driven to negative Euler work (a
+    windmilling compressor at very high flow) extracts more work than its isentropic
+    enthalpy drop, an efficiency above one, and a transient through that region would
+    gain energy. With ``|Delta h_E|`` (smoothed by ``smoothing`` J/kg) the loss is
+    positive in both directions.
+    """
+    return work_done_factor * (euler - losses
+                               - (1.0 - stage_efficiency) * smooth_abs(euler, smoothing))
+
+
+def axial_velocity(mdot, density, area):
+    """Axial (meridional) velocity ``C_x = mdot / (rho A)`` [m/s]."""
+    return mdot / (density * area)
+
+
+def euler_work(u_in, cu_in, u_out, cu_out):
+    """Euler work of a rotor, seed eq 1: ``Delta h_os,ideal = U_2 C_u2 - U_1 C_u1`` [J/kg]."""
+    return u_out * cu_out - u_in * cu_in
+
+
+def incidence_loss(tangential_mismatch):
+    """Incidence ("shock") loss of a blade row, seed eqs 3-4 [J/kg].
+
+    Notes
+    -----
+    .. math:: \\Delta h_i = \\tfrac12 \\left(W_{u} - C_x \\cot\\beta_{blade}\\right)^2
+
+    the kinetic energy of the tangential velocity the blade row has to destroy because
+    the flow does not meet it at its metal angle. For the rotor the mismatch is
+    ``U - C_u1 - C_x cot(beta_1)``, for the stator ``C_u2 - C_x cot(alpha_2)``.
+    Deviation from the seed: eq 4 as printed omits the square (and the inlet swirl
+    ``C_u1`` in the rotor term); an energy per unit mass needs a velocity squared, and the
+    inlet swirl is how the IGV angle enters (ARCHITECTURE.md 4.4).
+    """
+    return 0.5 * tangential_mismatch * tangential_mismatch
+
+
+def friction_loss(friction_group, axial_vel, blade_angle):
+    """Friction loss of a stage, seed eq 5 [J/kg].
+
+    Notes
+    -----
+    .. math:: \\Delta h_f = \\frac{C_h L}{2 D} \\frac{\\dot m^2}{\\rho_{o1}^2 A_1^2
+              \\sin^2\\beta_1} = k_f \\left(\\frac{C_x}{\\sin\\beta_1}\\right)^2
+
+    ``friction_group`` is ``k_f = C_h L / (2 D)`` (dimensionless). The seed prints
+    ``mdot`` to the first power; the relative velocity ``C_x / sin(beta_1)`` enters
+    squared, as in any friction loss.
+    """
+    w1 = axial_vel / ca.sin(blade_angle)
+    return friction_group * w1 * w1
+
+
+def rotor_incidence(u, cu_in, axial_vel, blade_angle):
+    """Rotor incidence angle ``i = beta_1,blade - beta_1,flow`` [rad] (+ = toward stall),
+    with ``beta_1,flow = atan2(C_x, U - C_u1)``."""
+    return blade_angle - ca.atan2(axial_vel, u - cu_in)
+
+
+def axial_stage(mdot, omega, p_in, T_in, alpha_in, *, mean_radius, area, rotor_inlet_angle,
+                rotor_outlet_angle, stator_inlet_angle, work_done_factor, stage_efficiency,
+                friction_group, cp, gamma):
+    """One axial compressor stage on the mean line (seed eqs 1-7 for one stage).
+
+    Notes
+    -----
+    Velocity triangles with constant mean radius (``U_1 = U_2 = omega r_m``) and the rotor
+    exit flow following the blade (no deviation)::
+
+        C_x = mdot / (rho_o1 A)            C_u1 = C_x cot(alpha_in)
+        C_u2 = U - C_x cot(beta_2)         Delta h_E = U (C_u2 - C_u1)          (eq 1)
+        Delta h_loss = Delta h_i,rotor + Delta h_i,stator + Delta h_f          (eqs 2-5)
+        W = lambda Delta h_E               (absorbed work, temperature rise W / c_p)
+        Delta h_is = lambda (Delta h_E - Delta h_loss - (1 - eta_s)|Delta h_E|) (eqs 6-7)
+        pi = (1 + Delta h_is / (c_p T_o1))^(gamma/(gamma-1))                   (eq 7, N = 1)
+        G = mdot lambda r_m (C_u2 - C_u1)  (shaft torque, W = G omega / mdot)
+
+    Parameters
+    ----------
+    mdot : SX
+        Mass flow [kg/s].
+    omega : SX
+        Spool speed [rad/s].
+    p_in, T_in : SX
+        Inlet total pressure [Pa] and temperature [K].
+    alpha_in : SX
+        Absolute inlet flow angle from tangential [rad] (IGV or upstream stator exit).
+    mean_radius, area : float or SX
+        [m], annulus area [m^2].
+    rotor_inlet_angle, rotor_outlet_angle, stator_inlet_angle : float or SX
+        Metal angles ``beta_1``, ``beta_2``, ``alpha_2`` from tangential [rad].
+    work_done_factor, stage_efficiency, friction_group : float or SX
+        ``lambda``, ``eta_s``, ``k_f = C_h L / (2 D)`` (dimensionless).
+    cp, gamma : float or SX
+        Air properties.
+
+    Returns
+    -------
+    dict
+        ``p_out``, ``T_out``, ``pressure_ratio``, ``work`` [J/kg], ``isentropic_work``,
+        ``torque`` [N m], ``incidence`` [rad], ``axial_velocity``, ``losses`` [J/kg].
+    """
+    R = gas_constant(cp, gamma)
+    rho = stagnation_density(p_in, T_in, R)
+    u = omega * mean_radius
+    cx = axial_velocity(mdot, rho, area)
+    cu1 = cx / ca.tan(alpha_in)
+    cu2 = u - cx / ca.tan(rotor_outlet_angle)
+    dh_euler = euler_work(u, cu1, u, cu2)
+    losses = (incidence_loss(u - cu1 - cx / ca.tan(rotor_inlet_angle))
+              + incidence_loss(cu2 - cx / ca.tan(stator_inlet_angle))
+              + friction_loss(friction_group, cx, rotor_inlet_angle))
+    work = work_done_factor * dh_euler
+    w_is = isentropic_stage_work(dh_euler, losses, stage_efficiency, work_done_factor)
+    pr = pressure_ratio_from_isentropic_work(w_is, cp, T_in, gamma)
+    return {
+        "p_out": p_in * pr,
+        "T_out": T_in + work / cp,
+        "pressure_ratio": pr,
+        "work": work,
+        "isentropic_work": w_is,
+        "torque": mdot * work_done_factor * mean_radius * (cu2 - cu1),
+        "incidence": rotor_incidence(u, cu1, cx, rotor_inlet_angle),
+        "axial_velocity": cx,
+        "losses": losses,
+    }
+
+
+def radial_stage(mdot, omega, p_in, T_in, alpha_in, *, inlet_radius, tip_radius, inlet_area,
+                 diffuser_area, inducer_angle, diffuser_angle, slip_factor, stage_efficiency,
+                 friction_group, cp, gamma):
+    """The radial (centrifugal) HPC stage (seed eqs 1-6 and 11).
+
+    Notes
+    -----
+    Euler work with a radial-bladed impeller and slip factor ``sigma``
+    (``C_u2 = sigma U_2``)::
+
+        Delta h_E = sigma U_2^2 - U_1 C_u1                                  (eq 1)
+        Delta h_i = 1/2 (U_1 - C_u1 - C_x cot beta_1)^2                     (inducer, eq 4)
+                  + 1/2 (sigma U_2 - C_r2 cot alpha_2)^2                   (diffuser, eq 4)
+        Delta h_is = Delta h_E - Delta h_i - Delta h_f - (1 - eta_s)|Delta h_E|  (eqs 6, 11)
+        G = mdot (sigma r_2 U_2 - r_1 C_u1)
+
+    ``C_r2 = mdot / (rho_o1 A_2)``: the diffuser-inlet radial velocity on the inlet
+    stagnation density (the seed's ``rho_o1``); the density rise through the impeller is
+    absorbed in the effective area ``A_2``.
+
+    Returns
+    -------
+    dict
+        As :func:`axial_stage`.
+    """
+    R = gas_constant(cp, gamma)
+    rho = stagnation_density(p_in, T_in, R)
+    u1 = omega * inlet_radius
+    u2 = omega * tip_radius
+    cx = axial_velocity(mdot, rho, inlet_area)
+    cr2 = axial_velocity(mdot, rho, diffuser_area)
+    cu1 = cx / ca.tan(alpha_in)
+    dh_euler = euler_work(u1, cu1, u2, slip_factor * u2)
+    losses = (incidence_loss(u1 - cu1 - cx / ca.tan(inducer_angle))
+              + incidence_loss(slip_factor * u2 - cr2 / ca.tan(diffuser_angle))
+              + friction_loss(friction_group, cx, inducer_angle))
+    w_is = isentropic_stage_work(dh_euler, losses, stage_efficiency)
+    pr = pressure_ratio_from_isentropic_work(w_is, cp, T_in, gamma)
+    return {
+        "p_out": p_in * pr,
+        "T_out": T_in + dh_euler / cp,
+        "pressure_ratio": pr,
+        "work": dh_euler,
+        "isentropic_work": w_is,
+        "torque": mdot * (slip_factor * tip_radius * u2 - inlet_radius * cu1),
+        "incidence": rotor_incidence(u1, cu1, cx, inducer_angle),
+        "axial_velocity": cx,
+        "losses": losses,
+    }

@@ -1,0 +1,107 @@
+"""Turbines with their own expansion: nozzle flow capacity and blade-speed efficiency.
+
+Deviation from the seed (eqs 20-21, 24-25): the seed sets turbine work equal to the
+compressor work it drives, which leaves no torque imbalance and so no transient. Here a
+turbine's flow follows from its expansion ratio (flow capacity of its nozzle, the Stodola
+ellipse) and its work from the expansion and the blade speed, so the spool accelerates
+whenever turbine and compressor torques differ (eqs 26-29).
+"""
+
+import casadi as ca
+
+from ..elements.smooth import smooth_positive
+from .thermo import isentropic_expansion_work
+
+__all__ = ["turbine_flow", "turbine_stage_work", "stator_area_factor", "turbine"]
+
+
+def turbine_flow(flow_capacity, p_in, T_in, expansion_ratio, smoothing):
+    """Turbine mass flow [kg/s] from its flow capacity (Stodola's ellipse law).
+
+    Notes
+    -----
+    .. math:: \\dot m = K \\frac{p_{in}}{\\sqrt{T_{in}}} \\, g(\\pi), \\qquad
+              g = \\frac{s}{(s^2 + \\epsilon^2)^{1/4}}, \\; s = 1 - \\pi^{-2}
+
+    ``g`` is ``sqrt(1 - 1/pi^2)`` (the ellipse) for ``s >> epsilon`` and linear near
+    ``pi = 1``, so the law is smooth through zero expansion (the same device as the
+    laminar region of the hydraulic orifice); reverse flow is odd in ``s``.
+
+    Parameters
+    ----------
+    flow_capacity : float or SX
+        ``K`` [kg K^0.5 / (s Pa)], the nozzle's corrected flow at full expansion.
+    p_in, T_in : SX
+        Inlet total pressure [Pa] and temperature [K].
+    expansion_ratio : SX
+        ``p_in / p_out``.
+    smoothing : float or SX
+        ``epsilon`` (dimensionless, e.g. 0.02).
+    """
+    s = 1.0 - expansion_ratio**-2
+    return flow_capacity * p_in / ca.sqrt(T_in) * s / (s * s + smoothing**2) ** 0.25
+
+
+def turbine_stage_work(blade_speed, spouting_velocity, peak_efficiency, design_velocity_ratio):
+    """Specific work of a turbine stage against blade speed [J/kg].
+
+    Notes
+    -----
+    With the velocity ratio ``nu = U / C_0`` (``C_0 = sqrt(2 Delta h_is)``, the
+    spouting velocity) the stage efficiency is the classical parabola
+    ``eta = eta_max (nu/nu_d)(2 - nu/nu_d)``: peak ``eta_max`` at ``nu_d``, zero at
+    standstill and at ``2 nu_d``. Its work ``w = eta Delta h_is`` is
+
+    .. math:: w = \\eta_{max} \\left(\\frac{U C_0}{\\nu_d} - \\frac{U^2}{2\\nu_d^2}\\right)
+
+    linear in torque against speed (``G = w mdot / omega``), finite at standstill.
+    Not in the seed, which takes the turbine efficiency constant (eqs 24-25).
+    """
+    return peak_efficiency * (blade_speed * spouting_velocity / design_velocity_ratio
+                              - blade_speed**2 / (2.0 * design_velocity_ratio**2))
+
+
+def stator_area_factor(exit_angle_design, stagger_change):
+    """Throat area of a variable stator relative to design: ``sin(alpha_d + d_theta) /
+    sin(alpha_d)`` (the throat opening is pitch times the sine of the exit angle from
+    tangential). ``stagger_change`` > 0 opens the stator. Not in the seed, which says only
+    that the PTS controls the gas flow to the PT (Abstract, sec. 5)."""
+    return ca.sin(exit_angle_design + stagger_change) / ca.sin(exit_angle_design)
+
+
+def turbine(mdot_capacity, omega, p_in, T_in, p_out, *, mean_radius, peak_efficiency,
+            design_velocity_ratio, stages, cp, gamma, smoothing, energy_floor=100.0):
+    """A turbine of ``stages`` similar stages: flow, work, torque and exit temperature.
+
+    Notes
+    -----
+    ::
+
+        pi = p_in / p_out
+        mdot = K p_in / sqrt(T_in) g(pi)                         (flow capacity)
+        Delta h_is = c_pg T_in (1 - pi^(-(gamma_g-1)/gamma_g))    (eqs 24-25, 33)
+        C_0 = sqrt(2 Delta h_is / n)                              (per-stage spouting)
+        W = n eta_max (U C_0 / nu_d - U^2 / (2 nu_d^2))           (stage work, n stages)
+        T_out = T_in - W / c_pg                                   (eqs 22-23, 34)
+        G = mdot W / omega = mdot n eta_max r (C_0 / nu_d - U / (2 nu_d^2))
+
+    ``Delta h_is`` enters the square root floored smoothly at ``energy_floor`` J/kg.
+
+    Returns
+    -------
+    dict
+        ``flow`` [kg/s], ``work`` [J/kg], ``isentropic_work``, ``torque`` [N m],
+        ``T_out`` [K], ``efficiency``, ``velocity_ratio``, ``expansion_ratio``.
+    """
+    pr = p_in / p_out
+    flow = turbine_flow(mdot_capacity, p_in, T_in, pr, smoothing)
+    dh_is = isentropic_expansion_work(cp, T_in, pr, gamma)
+    dh_pos = smooth_positive(dh_is - energy_floor, energy_floor) + energy_floor
+    c0 = ca.sqrt(2.0 * dh_pos / stages)
+    u = omega * mean_radius
+    work = stages * turbine_stage_work(u, c0, peak_efficiency, design_velocity_ratio)
+    torque = flow * stages * peak_efficiency * mean_radius * (
+        c0 / design_velocity_ratio - u / (2.0 * design_velocity_ratio**2))
+    return {"flow": flow, "work": work, "isentropic_work": dh_is, "torque": torque,
+            "T_out": T_in - work / cp, "efficiency": work / dh_pos,
+            "velocity_ratio": u / c0, "expansion_ratio": pr}

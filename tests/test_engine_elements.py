@@ -1,0 +1,192 @@
+"""Engine elements (plants/engine/*) against hand-computed reference values."""
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from plants.engine.combustor import combustor_rates, heat_release
+from plants.engine.compressor import axial_compressor, duct_flow_rate, stage_inlet_area
+from plants.engine.compressor_stage import axial_stage, radial_stage
+from plants.engine.duct import quadratic_pressure_loss, resistance_flow
+from plants.engine.gearbox import gearbox_loss, output_speed, turbine_side_torque
+from plants.engine.recuperator import (
+    recuperator_cold_outlet_temperature,
+    recuperator_heat_flow,
+    recuperator_hot_outlet_temperature,
+)
+from plants.engine.shaft import spool_acceleration
+from plants.engine.thermo import (
+    gas_constant,
+    isentropic_expansion_work,
+    pressure_ratio_from_isentropic_work,
+    smooth_floor,
+)
+from plants.engine.turbine import stator_area_factor, turbine, turbine_flow
+from plants.engine.volume import plenum_pressure_rate
+from plants.vanes import intake_air_flow
+
+CP, GAMMA = 1005.0, 1.4
+AXIAL = dict(mean_radius=0.1, area=0.02, rotor_inlet_angle=math.radians(30),
+             rotor_outlet_angle=math.radians(45), stator_inlet_angle=math.radians(50),
+             work_done_factor=0.95, stage_efficiency=0.9, friction_group=0.02, cp=CP,
+             gamma=GAMMA)
+RADIAL = dict(inlet_radius=0.05, tip_radius=0.09, inlet_area=0.01, diffuser_area=0.008,
+              inducer_angle=math.radians(40), diffuser_angle=math.radians(20),
+              slip_factor=0.9, stage_efficiency=0.88, friction_group=0.01, cp=CP,
+              gamma=GAMMA)
+
+
+def test_axial_stage_matches_the_hand_computed_velocity_triangle():
+    # mdot 2 kg/s, 3000 rad/s, 1 bar, 300 K, 15 deg swirl; reference by hand (eqs 1-7):
+    # rho = 1.16086, C_x = 86.143, dh_E = 57232.6, incidence 18177.2, friction 593.65 J/kg
+    st = axial_stage(2.0, 3000.0, 1e5, 300.0, math.radians(75), **AXIAL)
+    assert st["axial_velocity"] == pytest.approx(86.14285714285714, rel=1e-12)
+    assert st["work"] == pytest.approx(54370.94164782134, rel=1e-12)
+    assert st["losses"] == pytest.approx(18177.167680841172 + 593.6473469387756, rel=1e-12)
+    assert st["pressure_ratio"] == pytest.approx(1.4100335257697154, rel=1e-6)
+    assert st["T_out"] == pytest.approx(354.1004394505685, rel=1e-12)
+    assert st["torque"] == pytest.approx(36.247294431880896, rel=1e-12)
+    assert st["incidence"] == pytest.approx(0.22201080365261794, rel=1e-12)
+    # dh_is = lambda (dh_E - losses - (1 - eta_s) |dh_E|)
+    assert st["isentropic_work"] == pytest.approx(
+        0.95 * (57232.57015560141 - 18177.167680841172 - 593.6473469387756
+                - 0.1 * 57232.57015560141), rel=1e-8)
+    # Euler: torque * omega = mdot * absorbed work
+    assert st["torque"] * 3000.0 == pytest.approx(2.0 * st["work"], rel=1e-12)
+
+
+def test_radial_stage_matches_hand_computation():
+    st = radial_stage(2.0, 3000.0, 1e5, 300.0, math.pi / 2, **RADIAL)
+    assert st["work"] == pytest.approx(65610.0, rel=1e-12)        # sigma U2^2, no swirl
+    assert st["losses"] == pytest.approx(62322.2384225926 + 718.3953987814889, rel=1e-12)
+    assert st["pressure_ratio"] == pytest.approx(0.9397717961175434, rel=1e-6)
+    assert st["torque"] == pytest.approx(43.74, rel=1e-12)
+
+
+def test_eq71_flow_is_the_flow_of_zero_rotor_incidence():
+    omega, r, area, beta1 = 3000.0, 0.1, 0.02, math.radians(30)
+    alpha1 = math.radians(75)
+    rho = 1e5 / (gas_constant(CP, GAMMA) * 300.0)
+    mdot0 = intake_air_flow(omega, r, rho, area, alpha1, beta1)
+    st = axial_stage(mdot0, omega, 1e5, 300.0, alpha1, **dict(AXIAL, area=area,
+                                                           rotor_inlet_angle=beta1))
+    assert abs(st["incidence"]) < 1e-12
+    # less flow -> positive incidence (toward stall), more flow -> negative
+    assert axial_stage(0.8 * mdot0, omega, 1e5, 300.0, alpha1, **AXIAL)["incidence"] > 0
+    assert axial_stage(1.2 * mdot0, omega, 1e5, 300.0, alpha1, **AXIAL)["incidence"] < 0
+
+
+def test_a_windmilling_stage_extracts_less_work_than_its_isentropic_drop():
+    # far above design flow the Euler work is negative: the stage acts as a turbine and
+    # must lose pressure by more than the work it gives up (efficiency below one)
+    st = axial_stage(12.0, 3000.0, 1e5, 300.0, math.radians(75), **AXIAL)
+    assert st["work"] < 0
+    assert st["isentropic_work"] < st["work"]
+
+
+def test_more_igv_swirl_lowers_stage_work():
+    base = axial_stage(2.0, 3000.0, 1e5, 300.0, math.radians(75), **AXIAL)
+    swirl = axial_stage(2.0, 3000.0, 1e5, 300.0, math.radians(65), **AXIAL)
+    assert swirl["work"] < base["work"]
+
+
+def test_stacking_one_stage_equals_the_stage_and_stages_multiply():
+    one = axial_compressor(2.0, 3000.0, 1e5, 300.0, math.radians(75), stages=1,
+                           first_area=0.02, contraction=0.9,
+                           stator_outlet_angle=math.radians(75),
+                           **{k: v for k, v in AXIAL.items() if k != "area"})
+    st = axial_stage(2.0, 3000.0, 1e5, 300.0, math.radians(75), **AXIAL)
+    assert one["pressure_ratio"] == pytest.approx(st["pressure_ratio"], rel=1e-14)
+    three = axial_compressor(2.0, 3000.0, 1e5, 300.0, math.radians(75), stages=3,
+                             first_area=0.02, contraction=0.9,
+                             stator_outlet_angle=math.radians(75),
+                             **{k: v for k, v in AXIAL.items() if k != "area"})
+    # hand stacking: stage k takes stage k-1's exit state and area 0.02 * 0.9^k
+    p, T, a = 1e5, 300.0, math.radians(75)
+    for k in range(3):
+        s = axial_stage(2.0, 3000.0, p, T, a, **dict(AXIAL, area=0.02 * 0.9**k))
+        p, T, a = s["p_out"], s["T_out"], math.radians(75)
+    assert three["p_out"] == pytest.approx(p, rel=1e-14)
+    assert three["T_out"] == pytest.approx(T, rel=1e-14)
+    assert stage_inlet_area(0.02, 0.9, 2) == pytest.approx(0.0162)
+    # eq 8 solved for eta
+    eta = CP * 300.0 * (three["pressure_ratio"] ** (0.4 / 1.4) - 1) / three["work"]
+    assert three["efficiency"] == pytest.approx(eta, rel=1e-12)
+
+
+def test_pressure_ratio_is_floored_not_nan_when_losses_exceed_work():
+    pr = pressure_ratio_from_isentropic_work(-5e6, CP, 300.0, GAMMA)
+    assert np.isfinite(pr) and 0 < pr < 1e-3
+    assert smooth_floor(-10.0, 1.0, 0.1) == pytest.approx(1.0, abs=1e-3)
+    assert smooth_floor(10.0, 1.0, 0.1) == pytest.approx(10.0, abs=1e-3)
+
+
+def test_turbine_peaks_at_design_velocity_ratio():
+    cp, g = 1150.0, 4.0 / 3.0
+    dh = isentropic_expansion_work(cp, 1400.0, 2.0, g)
+    assert dh == pytest.approx(1150 * 1400 * (1 - 2 ** -0.25), rel=1e-12)
+    c0 = math.sqrt(2 * dh)
+    omega = 0.55 * c0 / 0.1
+    res = turbine(1e-5, omega, 1e6, 1400.0, 5e5, mean_radius=0.1, peak_efficiency=0.88,
+                  design_velocity_ratio=0.55, stages=1.0, cp=cp, gamma=g, smoothing=0.02)
+    assert res["efficiency"] == pytest.approx(0.88, rel=1e-6)
+    assert res["torque"] * omega == pytest.approx(res["flow"] * res["work"], rel=1e-12)
+    slow = turbine(1e-5, 0.5 * omega, 1e6, 1400.0, 5e5, mean_radius=0.1,
+                   peak_efficiency=0.88, design_velocity_ratio=0.55, stages=1.0, cp=cp,
+                   gamma=g, smoothing=0.02)
+    # eta = eta_max nu/nu_d (2 - nu/nu_d) = 0.88 * 0.75 at half speed; more torque
+    assert slow["efficiency"] == pytest.approx(0.66, rel=1e-6)
+    assert slow["torque"] > res["torque"]
+
+
+def test_turbine_flow_is_the_ellipse_law_and_smooth_at_zero_expansion():
+    K, p, T = 2e-5, 1e6, 1400.0
+    assert turbine_flow(K, p, T, 2.0, 0.02) == pytest.approx(
+        K * p / math.sqrt(T) * math.sqrt(0.75), rel=1e-3)
+    assert turbine_flow(K, p, T, 1.0, 0.02) == 0.0
+    x = ca.SX.sym("x")
+    d = ca.Function("d", [x], [ca.jacobian(turbine_flow(K, p, T, x, 0.02), x)])
+    assert np.isfinite(float(d(1.0))) and float(d(1.0)) > 0
+
+
+def test_stator_area_factor():
+    assert stator_area_factor(math.radians(30), 0.0) == pytest.approx(1.0)
+    assert stator_area_factor(math.radians(30), math.radians(10)) == pytest.approx(
+        math.sin(math.radians(40)) / 0.5)
+
+
+def test_combustor_steady_state_is_eq17():
+    cp, cpg, gg, H, eta = 1005.0, 1150.0, 4.0 / 3.0, 43e6, 0.99
+    ma, mf, T3 = 3.7, 0.08, 800.0
+    T4 = (ma * cp * T3 + eta * mf * H) / ((ma + mf) * cpg)
+    dp, dT = combustor_rates(1.35e6, T4, 0.012, ma, cp, T3, mf, heat_release(mf, H, eta),
+                             ma + mf, cpg, gg)
+    assert abs(dp) < 1e-6 and abs(dT) < 1e-9
+    # more fuel heats the gas
+    _, dT2 = combustor_rates(1.35e6, T4, 0.012, ma, cp, T3, 1.1 * mf,
+                             heat_release(1.1 * mf, H, eta), ma + mf, cpg, gg)
+    assert dT2 > 0
+
+
+def test_recuperator_conserves_energy():
+    q = recuperator_heat_flow(0.7, 3.7, 1005.0, 705.0, 840.0)
+    assert recuperator_cold_outlet_temperature(0.7, 705.0, 840.0) == pytest.approx(799.5)
+    assert q == pytest.approx(3.7 * 1005 * 94.5)
+    t9 = recuperator_hot_outlet_temperature(840.0, q, 3.78, 1150.0)
+    assert 3.78 * 1150 * (840 - t9) == pytest.approx(q)
+
+
+def test_losses_volume_shaft_gearbox():
+    assert plenum_pressure_rate(287.0, 400.0, 0.01, 2.0, 1.5, 1.4) == pytest.approx(
+        1.4 * 287 * 400 / 0.01 * 0.5)
+    assert duct_flow_rate(0.1, 2e5, 1.9e5) == pytest.approx(1e3)
+    m = resistance_flow(0.01, 5.0, 1.1e6, 1e6, 200.0)
+    assert m == pytest.approx(0.01 * math.sqrt(2 * 5.0 * 1e5), rel=1e-5)
+    assert quadratic_pressure_loss(1e3, 2.0, 5.0, 1e-6) == pytest.approx(800.0)
+    assert spool_acceleration(0.02, 100.0, 90.0, 1e-3, 1000.0) == pytest.approx(450.0)
+    assert output_speed(2356.0, 7.5) == pytest.approx(2356 / 7.5)
+    assert turbine_side_torque(3560.0, 7.5, 0.98) == pytest.approx(3560 / 7.35)
+    assert gearbox_loss(3560.0, 2356.0, 7.5, 0.98) == pytest.approx(
+        3560 * 2356 / 7.5 * (1 / 0.98 - 1))

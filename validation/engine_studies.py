@@ -1,0 +1,319 @@
+"""Steady-state studies of the engine: seed Figs 2 and 3 and a part-load operating line.
+
+Every point is a trimmed steady state of the engine plant (:func:`linearize.trim` on the
+plant's exact graph), reached by continuation from the design point (each trim starts
+from the previous point). The command line shows them (``turboctl static --plant engine
+--study fig2``) and the report includes Figs 2-3; both read :data:`STUDIES`.
+
+- **Figs 2-3** (HPC pressure ratio and output shaft power against air-fuel ratio at the
+  constant HP rotor speed 44,500 rpm, TIT limit 2200 K marked): at each air-fuel ratio
+  the trim fixes the HP speed (44,500 rpm), the PT speed (22,500 rpm, i.e. 3000 rpm at
+  the output shaft: a speed-governed load) and the air-fuel ratio (an output
+  equation), and solves for the fuel flow, the PTS angle (which holds the gas generator
+  at constant speed by shifting expansion between the gas generator turbines and the
+  PT) and the load torque, with the IGV at its nominal angle. Points where the PTS
+  angle leaves its actuator's +-20 deg are kept but marked.
+- **Operating line**: PT speed fixed (3000 rpm output), output shaft power fixed at
+  10-100 % of 1118.5 kW, fuel flow and load torque solved, IGV and PTS nominal.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import plants
+from linearize import trim
+from plants.errors import TrimError
+
+from .results import check_between, check_true
+
+__all__ = ["EngineStudy", "afr_sweep", "fig2", "fig3", "operating_line", "STUDIES"]
+
+RPM = math.pi / 30.0
+HP_SPEED = 44500 * RPM
+PT_SPEED = 22500 * RPM
+RATED_POWER = 1118.5e3
+PTS_RANGE = math.radians(20.0)
+
+
+@dataclass
+class EngineStudy:
+    """A steady-state study: rows of trimmed points, checks and a figure.
+
+    Attributes
+    ----------
+    key, title, text : str
+    table : list of dict
+        One row per trimmed point, display units in the keys.
+    checks : list of validation.results.Check
+    """
+
+    key: str
+    title: str
+    text: str
+    table: list[dict]
+    checks: list = field(default_factory=list)
+    _draw: object = None
+
+    def column(self, name: str) -> np.ndarray:
+        return np.array([row[name] for row in self.table], dtype=float)
+
+    def figure(self, fig=None):
+        """Draw the study into ``fig`` (a matplotlib Figure; a new one if None) and
+        return it."""
+        if fig is None:
+            from matplotlib.figure import Figure
+            fig = Figure(figsize=(7, 5))
+        self._draw(self, fig)
+        return fig
+
+
+def _sweep_point(op, free_angle: str, tit_limit: float) -> dict:
+    return {
+        "air_fuel_ratio": op.output("air_fuel_ratio"),
+        "hpc_pressure_ratio": op.output("hpc_pressure_ratio"),
+        "overall_pressure_ratio": op.output("overall_pressure_ratio"),
+        "shaft_power [kW]": op.output("shaft_power") / 1e3,
+        "tit [K]": op.output("tit"),
+        "fuel_flow [kg/h]": op.output("fuel_flow") * 3600.0,
+        "air_flow [kg/s]": op.output("air_flow"),
+        f"{free_angle} [deg]": math.degrees(op.input(free_angle)),
+        "lp_speed [rpm]": op.state("lp_speed") / RPM,
+        "hp_speed [rpm]": op.state("hp_speed") / RPM,
+        "sfc [kg/kWh]": op.output("sfc") * 3.6e6,
+        "hpc_surge_margin": op.output("hpc_surge_margin"),
+        "tit_over_limit": bool(op.output("tit") > tit_limit),
+        "pts_in_range": bool(abs(op.input("pts_angle")) <= PTS_RANGE + 1e-12),
+    }
+
+
+AFR_SWEEP_TEXT = (
+    "Each point is a trimmed steady state at constant HP rotor speed 44,500 rpm and PT "
+    "speed 22,500 rpm (3000 rpm output, a speed-governed load), with the air-fuel ratio "
+    "fixed as an output equation; the trim solves for fuel flow, PTS angle (which holds "
+    "the gas generator speed by shifting expansion between its turbines and the PT) and "
+    "load torque, the IGV at its nominal angle, continuing from the design point in steps "
+    "of 1 in AFR. Open circles: the PTS angle is beyond its actuator's +-20 deg. The "
+    "dashed line marks the seed's TIT limit 2200 K.")
+
+_SWEEPS: dict = {}
+_DEFAULT: list = []
+
+
+def _engine(plant):
+    """The given plant, or the shipped engine (loaded once, so Figs 2 and 3 share a sweep)."""
+    if plant is not None:
+        return plant
+    if not _DEFAULT:
+        _DEFAULT.append(plants.load("engine"))
+    return _DEFAULT[0]
+
+
+def afr_sweep(plant=None, afr_low: float = 21.0, afr_high: float = 60.0,
+              step: float = 1.0) -> list[dict]:
+    """Trimmed points at constant HP speed over a range of air-fuel ratios (Figs 2-3).
+
+    Returns the rows sorted by air-fuel ratio; a branch of the continuation stops where
+    the trim fails (the message is kept in the last row of that branch as ``note``).
+    """
+    plant = _engine(plant)
+    key = (id(plant), afr_low, afr_high, step)
+    if key in _SWEEPS:
+        return _SWEEPS[key]
+    design = trim(plant)
+    fix = {"hp_speed": HP_SPEED, "pt_speed": PT_SPEED}
+    free = ["fuel_flow", "pts_angle", "load_torque"]
+    start = trim(plant, fix=dict(fix, air_fuel_ratio=round(design.output("air_fuel_ratio"))),
+                 free=free, initial=design, bounds={"pts_angle": (-1.0, 1.0)})
+    limit = float(plant.params.tit_limit)
+    rows = []
+    a0 = round(design.output("air_fuel_ratio"))
+    rows.append(_sweep_point(start, "pts_angle", limit))
+
+    def solve(afr, initial):
+        return trim(plant, fix=dict(fix, air_fuel_ratio=afr), free=free, initial=initial,
+                    bounds={"pts_angle": (-1.0, 1.0)})
+
+    for direction in (-1, 1):
+        points = [(a0, start)]
+        a = a0 + direction * step
+        while afr_low - 1e-9 <= a <= afr_high + 1e-9:
+            try:
+                op = _continue(solve, points, a)
+            except TrimError as exc:
+                rows[-1]["note"] = f"continuation stopped at AFR {a:g}: {exc}"
+                break
+            points.append((a, op))
+            rows.append(_sweep_point(op, "pts_angle", limit))
+            a += direction * step
+    rows.sort(key=lambda r: r["air_fuel_ratio"])
+    _SWEEPS[key] = rows
+    return rows
+
+
+def _continue(solve, points, target, halvings: int = 3):
+    """One continuation step to ``target``: a secant predictor through the last two
+    points, the trim as corrector; on failure the step is halved (up to ``halvings``
+    times) through intermediate points."""
+    def predict(a):
+        (a1, p1), = points[-1:]
+        if len(points) < 2:
+            return p1
+        a0, p0 = points[-2]
+        w = (a - a1) / (a1 - a0)
+        return (p1.states + w * (p1.states - p0.states),
+                p1.inputs + w * (p1.inputs - p0.inputs))
+
+    try:
+        return solve(target, predict(target))
+    except TrimError:
+        if halvings == 0:
+            raise
+    mid = 0.5 * (points[-1][0] + target)
+    op_mid = _continue(solve, points, mid, halvings - 1)
+    return _continue(solve, points + [(mid, op_mid)], target, halvings - 1)
+
+
+def _afr_at_tit_limit(rows, limit):
+    afr = np.array([r["air_fuel_ratio"] for r in rows])
+    tit = np.array([r["tit [K]"] for r in rows])
+    if tit.max() < limit or tit.min() > limit:
+        return None
+    order = np.argsort(tit)
+    return float(np.interp(limit, tit[order], afr[order]))
+
+
+def _afr_figure(ycol, ylabel, title):
+    def draw(study, fig):
+        rows = study.table
+        afr = study.column("air_fuel_ratio")
+        y = study.column(ycol)
+        ok = np.array([r["pts_in_range"] for r in rows])
+        ax = fig.add_subplot(111)
+        ax.plot(afr, y, "-", color="C0", label="trimmed, PTS within +-20 deg")
+        ax.plot(afr[~ok], y[~ok], "o", mfc="none", color="C1",
+                label="PTS beyond its +-20 deg stroke")
+        limit_afr = study.limit_afr
+        if limit_afr is not None:
+            ax.axvline(limit_afr, color="C3", ls="--",
+                       label=f"TIT = {study.tit_limit:.0f} K (AFR {limit_afr:.1f})")
+        design = study.design
+        ax.plot([design["air_fuel_ratio"]], [design[ycol]], "ks",
+                label="design point (TIT 1463 K)")
+        ax.set_xlabel("air-fuel ratio [-]")
+        ax.set_ylabel(ylabel)
+        ax.set_title(title)
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    return draw
+
+
+def _afr_study(key, ycol, ylabel, title, plant):
+    plant = _engine(plant)
+    rows = afr_sweep(plant)
+    limit = float(plant.params.tit_limit)
+    limit_afr = _afr_at_tit_limit(rows, limit)
+    design = trim(plant)
+    design_row = _sweep_point(design, "pts_angle", limit)
+    below = [r for r in rows if r["tit [K]"] <= limit]
+    y = np.array([r[ycol] for r in below])
+    afr = np.array([r["air_fuel_ratio"] for r in below])
+    order = np.argsort(afr)
+    monotone = bool(np.all(np.diff(y[order]) < 0))
+    checks = [
+        check_true(f"{ycol} rises as the air-fuel ratio falls (TIT <= {limit:.0f} K)",
+                   monotone),
+        check_true("TIT limit reached inside the sweep", limit_afr is not None,
+                   f"AFR at the limit: {limit_afr:.2f}" if limit_afr else ""),
+        check_between("HP speed held at 44,500 rpm",
+                      max(abs(r["hp_speed [rpm]"] - 44500) for r in rows), 0.0, 1.0, "rpm"),
+    ]
+    study = EngineStudy(key, title, AFR_SWEEP_TEXT, rows, checks,
+                        _afr_figure(ycol, ylabel, title))
+    study.limit_afr = limit_afr
+    study.tit_limit = limit
+    study.design = design_row
+    return study
+
+
+def fig2(plant=None) -> EngineStudy:
+    """Seed Fig 2: HPC pressure ratio against air-fuel ratio at HP speed 44,500 rpm."""
+    return _afr_study("fig2", "hpc_pressure_ratio", "HPC pressure ratio p2/px [-]",
+                      "Fig 2: HPC pressure ratio at 44,500 rpm", plant)
+
+
+def fig3(plant=None) -> EngineStudy:
+    """Seed Fig 3: output shaft power against air-fuel ratio at HP speed 44,500 rpm."""
+    return _afr_study("fig3", "shaft_power [kW]", "output shaft power [kW]",
+                      "Fig 3: output shaft power at 44,500 rpm", plant)
+
+
+def _operating_line_figure(study, fig):
+    p = study.column("power fraction [%]")
+    panels = [("sfc [kg/kWh]", "SFC [kg/kWh]"), ("tit [K]", "TIT [K]"),
+              (("hp_speed [rpm]", "lp_speed [rpm]"), "spool speed [rpm]"),
+              ("overall_pressure_ratio", "overall pressure ratio [-]")]
+    for k, (col, label) in enumerate(panels):
+        ax = fig.add_subplot(2, 2, k + 1)
+        for c in (col if isinstance(col, tuple) else (col,)):
+            ax.plot(p, study.column(c), "-o", ms=3, label=c.split(" ")[0])
+        ax.set_xlabel("output power [% of 1118.5 kW]")
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        if isinstance(col, tuple):
+            ax.legend(fontsize=7)
+    fig.suptitle("Part-load operating line (PT at 3000 rpm output, IGV and PTS nominal)")
+    fig.tight_layout()
+
+
+def operating_line(plant=None, fractions=None, step: float = 0.025) -> EngineStudy:
+    """Part-load operating line from 100 % down to 10 % of rated power.
+
+    Each point: PT speed fixed at 22,500 rpm (3000 rpm output), output power fixed,
+    fuel flow and load torque solved, IGV and PTS at their nominal angles. The trims
+    step down by ``step`` (continuation); the table keeps the ``fractions``.
+    """
+    plant = _engine(plant)
+    fractions = fractions or [1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1]
+    keep = {round(f, 6) for f in fractions}
+    lowest = min(fractions)
+    n = int(round((1.0 - lowest) / step))
+    path = sorted({round(1.0 - k * step, 6) for k in range(n + 1)} | keep, reverse=True)
+    op = trim(plant)
+    rows = []
+    for frac in path:
+        op = trim(plant, fix={"pt_speed": PT_SPEED, "shaft_power": frac * RATED_POWER},
+                  free=["fuel_flow", "load_torque"], initial=op)
+        if frac in keep:
+            rows.append({
+                "power fraction [%]": 100 * frac,
+                "shaft_power [kW]": op.output("shaft_power") / 1e3,
+                "fuel_flow [kg/h]": op.output("fuel_flow") * 3600,
+                "sfc [kg/kWh]": op.output("sfc") * 3.6e6,
+                "thermal_efficiency": op.output("thermal_efficiency"),
+                "tit [K]": op.output("tit"),
+                "hp_speed [rpm]": op.state("hp_speed") / RPM,
+                "lp_speed [rpm]": op.state("lp_speed") / RPM,
+                "pt_speed [rpm]": op.state("pt_speed") / RPM,
+                "overall_pressure_ratio": op.output("overall_pressure_ratio"),
+                "air_flow [kg/s]": op.output("air_flow"),
+                "lpc_surge_margin": op.output("lpc_surge_margin"),
+                "hpc_surge_margin": op.output("hpc_surge_margin"),
+            })
+    sfc = np.array([r["sfc [kg/kWh]"] for r in rows])
+    tit = np.array([r["tit [K]"] for r in rows])
+    checks = [
+        check_true("SFC rises as power falls", bool(np.all(np.diff(sfc) > 0))),
+        check_true("TIT falls with power", bool(np.all(np.diff(tit) < 0))),
+        check_true("no surge-side point on the line",
+                   all(min(r["lpc_surge_margin"], r["hpc_surge_margin"]) > 0 for r in rows)),
+    ]
+    return EngineStudy("operating-line", "Part-load operating line 10-100 %",
+                       operating_line.__doc__.split("\n\n")[1].strip(), rows, checks,
+                       _operating_line_figure)
+
+
+STUDIES = {"fig2": fig2, "fig3": fig3, "operating-line": operating_line}
