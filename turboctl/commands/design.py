@@ -25,7 +25,7 @@ def register(sub):
     p.add_argument("--at", action="append", metavar="NAME=VALUE",
                    help="operating point: igv/pts supply_pressure='15 bar', "
                    "stroke_fraction=0.5; fcu pump_speed='4450 rpm', valve_fraction=0.5; "
-                   "governor fuel_fraction=0.8")
+                   "governor fuel_current=0.55 (coupled plant) or fuel_fraction=0.8 (engine only)")
     p.add_argument("--sample-rate", metavar="FREQ", help="ECU sampling rate (default 1kHz)")
     p.add_argument("--delay-samples", type=int, help="computation delay in samples (1)")
     p.add_argument("--discretization", choices=["tustin", "zoh"],

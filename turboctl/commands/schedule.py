@@ -15,7 +15,7 @@ def register(sub):
     p.add_argument("--grid", action="append", metavar="NAME=START:STOP:COUNT",
                    help="a scheduling axis: name=start:stop:count or name=v1;v2;... "
                    "(igv/pts: supply_pressure, stroke_fraction; fcu: pump_speed, "
-                   "valve_fraction; governor: fuel_fraction). Default for igv/pts: "
+                   "valve_fraction; governor: fuel_current or fuel_fraction). Default for igv/pts: "
                    "15/26/37 bar x 0.1/0.5/0.9")
     p.add_argument("--spec", action="append", metavar="KEY=VALUE,...",
                    help="spec items over the loop's defaults (as for 'design')")

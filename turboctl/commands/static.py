@@ -23,9 +23,12 @@ def register(sub):
         "16-17). Example: turboctl static --plant igv --input current=0:0.8:41 "
         "--output piston_velocity --plot v.png")
     add_plant_arguments(p)
-    p.add_argument("--input", required=True, metavar="NAME=START:STOP:COUNT",
+    p.add_argument("--input", metavar="NAME=START:STOP:COUNT",
                    help="input to sweep, e.g. current=0:0.8:41 or "
                    "'supply_pressure=15 bar:37 bar:12'")
+    p.add_argument("--study", metavar="NAME",
+                   help="a named steady-state study instead of a sweep (engine: fig2, fig3, "
+                   "operating-line; the default for --plant engine without --input)")
     p.add_argument("--output", action="append", metavar="NAME",
                    help="output to report (repeatable; default the first three)")
     p.add_argument("--fix", action="append", metavar="NAME=VALUE",
@@ -59,6 +62,10 @@ def run(args):
     from linearize import static_characteristic
 
     plant = load_plant(args.plant, args.set, args.params)
+    if args.study or (args.input is None and args.plant == "engine"):
+        return run_study(plant, args.study or "operating-line", args)
+    if args.input is None:
+        raise SignalError("static: give --input NAME=START:STOP:COUNT (or --study NAME)")
     name, vals = sweep(plant, args.input)
     outputs = args.output or plant.output_names[:3]
     for n in outputs:
@@ -117,3 +124,33 @@ def _plot(plant, name, columns, path, held):
     with atomic_path(path, ".png") as tmp:
         fig.savefig(tmp, format="png", dpi=110)
     plt.close(fig)
+
+
+def run_study(plant, key: str, args) -> int:
+    """Print (and plot, and write) one named study of :mod:`validation.engine_studies`."""
+    from validation.engine_studies import STUDIES
+
+    if plant.name != "engine":
+        raise SignalError(f"static --study: studies exist for the engine, not {plant.name!r}")
+    if key not in STUDIES:
+        raise SignalError(f"static --study {key!r}: known studies {', '.join(STUDIES)}")
+    study = STUDIES[key](plant)
+    print(study.title)
+    heads = list(study.table[0]) if study.table else []
+    print_table([{h: (format_value(r[h], 5) if isinstance(r[h], float) else r[h])
+                  for h in heads} for r in study.table], heads)
+    for check in study.checks:
+        print(f"{'pass' if check.passed else 'FAIL'}  {check.name}: {check.value} "
+              f"{check.unit} {check.detail}".rstrip())
+    if args.csv:
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow(heads)
+        for r in study.table:
+            w.writerow([r[h] for h in heads])
+        atomic_write_text(args.csv, buf.getvalue())
+    if args.plot:
+        fig = study.figure()
+        with atomic_path(args.plot, ".png") as tmp:
+            fig.savefig(tmp, format="png", dpi=110)
+    return 0
