@@ -43,7 +43,7 @@ import numpy as np
 from plants.errors import DataError, SimulationError, TrimError
 from plants.units import from_si
 
-from .data import Record, group_repeats, noise_std
+from .data import Record, group_repeats, measured_outputs, noise_std
 
 __all__ = [
     "SETTLING_BAND",
@@ -452,7 +452,7 @@ def compare(plant, records: Sequence[Record], outputs: Sequence[str] | None = No
     """
     if not records:
         raise DataError("compare: no records given")
-    measured = _measured_outputs(records, outputs)
+    measured = measured_outputs(records, outputs)
     results = []
     for rec in records:
         op = initial_operating_point(plant, rec, mode)
@@ -473,21 +473,6 @@ def compare(plant, records: Sequence[Record], outputs: Sequence[str] | None = No
     return Comparison(plant, results, repeats, measured, mode, label)
 
 
-def _measured_outputs(records, outputs) -> list[str]:
-    have = []
-    for r in records:
-        for k in r.outputs:
-            if k not in have:
-                have.append(k)
-    if outputs is None:
-        return have
-    for k in outputs:
-        if k not in have:
-            raise DataError(f"output {k!r} is not measured by any record; measured: "
-                            f"{', '.join(have)}")
-    return list(outputs)
-
-
 def repeat_statistics(records: Sequence[Record], outputs: Sequence[str] | None = None,
                       confidence: float = 0.95) -> list[RepeatStatistics]:
     """Mean, standard deviation and repeatability of each group of repeats.
@@ -500,7 +485,7 @@ def repeat_statistics(records: Sequence[Record], outputs: Sequence[str] | None =
 
     if not 0 < confidence < 1:
         raise DataError(f"confidence {confidence} must lie in (0, 1)")
-    outputs = _measured_outputs(records, outputs)
+    outputs = measured_outputs(records, outputs)
     result = []
     for gname, group in group_repeats(records).items():
         shifted = [r.time - r.step_time() for r in group]

@@ -549,3 +549,20 @@ def noise_std(values: np.ndarray) -> float:
         return 0.0
     d = y[2:] - 2.0 * y[1:-1] + y[:-2]
     return float(1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(6.0))
+
+
+def measured_outputs(records, outputs=None) -> list[str]:
+    """The outputs measured by any of ``records`` (in order of appearance), or ``outputs``
+    checked against them (a :class:`DataError` names one no record measures)."""
+    have = []
+    for r in records:
+        for k in r.outputs:
+            if k not in have:
+                have.append(k)
+    if outputs is None:
+        return have
+    for k in outputs:
+        if k not in have:
+            raise DataError(f"output {k!r} is not measured by any record; measured: "
+                            f"{', '.join(have)}")
+    return list(outputs)

@@ -48,7 +48,7 @@ from plants.simulation import input_trajectory
 from plants.units import format_value, from_si, parse_quantity
 
 from .compare import Comparison, compare, initial_condition, initial_operating_point
-from .data import Record, noise_std
+from .data import Record, measured_outputs, noise_std
 
 __all__ = [
     "FreeParameter",
@@ -574,7 +574,7 @@ def fit(plant, records: Sequence[Record], free: Sequence, *,
     if not 0 < confidence < 1:
         raise DataError(f"confidence {confidence} must lie in (0, 1)")
     fps = free_parameters(plant, free)
-    measured = _outputs(records, outputs)
+    measured = measured_outputs(records, outputs)
     sigma = _noise(records, measured, noise)
     models = [_RecordModel(plant, r, fps, measured, sigma, mode, rtol, atol, fit_initial)
               for r in records]
@@ -704,19 +704,6 @@ def _quantity(value: float, fp: FreeParameter) -> str:
     return f"{text} {fp.display_unit}" if fp.display_unit else text
 
 
-def _outputs(records, outputs) -> list[str]:
-    have = []
-    for r in records:
-        for k in r.outputs:
-            if k not in have:
-                have.append(k)
-    if outputs is None:
-        return have
-    for k in outputs:
-        if k not in have:
-            raise DataError(f"output {k!r} is not measured by any record; measured: "
-                            f"{', '.join(have)}")
-    return list(outputs)
 
 
 def _noise(records, outputs, given) -> dict[str, float]:
