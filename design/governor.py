@@ -232,7 +232,11 @@ class LimiterSelection:
     limiter's limit value (``<name>_limit``). Output: ``fuel_demand``, and ``selected``
     (index of the active loop). Demand: ``w = max(fuel_min, min(w_gov, w_tit, w_nhp))``
     clipped to ``fuel_max``; each PI ``w_j = bias + kp_j e_j + q_j`` with
-    ``dq_j/dt = ki_j e_j + (w - w_j)/T_t``.
+    ``dq_j/dt = ki_j e_j + (w - w_j)/T_t`` for the selected loop (back-calculation against
+    the fuel limits) and ``dq_j/dt = ki_j e_j + (w - bias - q_j)/T_t`` for the others:
+    their integrators track the delivered demand, so a loop far from its limit stands
+    above it by its proportional term and is not selected by a fast governor demand
+    (tracking ``w_j -> w`` instead would make every limiter a fuel-rate limiter).
     """
 
     def __init__(self, loops: Mapping[str, tuple[float, float, int]], *, fuel_min: float,
@@ -263,9 +267,14 @@ class LimiterSelection:
         w_out = ca.fmin(ca.fmax(sel, fuel_min), fuel_max)
         index = ca.SX(0)
         for k in range(1, len(names)):
-            index = ca.if_else(demands[k] <= w_out + 1e-12, ca.SX(k), index)
-        rhs = ca.vertcat(*[loops[n][1] * errors[k] + (w_out - demands[k]) / tracking_time
-                           for k, n in enumerate(names)])
+            index = ca.if_else(demands[k] <= sel + 1e-12, ca.SX(k), index)
+        # selected loop: back-calculation against the fuel limits; the others: the
+        # integrator tracks the delivered demand, so that each stands above it by its own
+        # proportional term (headroom that shrinks as it nears its limit) and takes over
+        # bumplessly only when its error calls for less fuel
+        rhs = ca.vertcat(*[loops[n][1] * errors[k] + ca.if_else(
+            index == k, (w_out - demands[k]) / tracking_time,
+            (w_out - bias - q[k]) / tracking_time) for k, n in enumerate(names)])
         self.names = names
         self.input_names = ["pt_speed_reference"] + sig_names + [f"{n}_limit"
                                                                 for n in names[1:]]

@@ -59,7 +59,13 @@ def test_limiter_selection_min_max_and_tracking():
     u = [2400.0, 2356.0, 1550.0, 4000.0, 1500.0, 4700.0]
     dx, y = f(x, u)
     assert float(y[0]) == pytest.approx(0.08 - 1e-4 * 50, rel=1e-9) and float(y[1]) == 1
-    assert float(dx[0]) < 0                              # governor integrator tracks down
+    # the governor's integrator tracks the delivered demand: at rest where its own demand
+    # stands above it by (kp + ki T_t) e, its headroom for a speed error e
+    e_gov = 2400.0 - 2356.0
+    q_rest = float(y[0]) - 0.08 + 1e-3 * e_gov * 0.2
+    dx_rest, y_rest = f(np.array([q_rest, 0.0, 0.0]), u)
+    assert float(dx_rest[0]) == pytest.approx(0.0, abs=1e-12)
+    assert float(y_rest[1]) == 1                         # the TIT limiter stays selected
     # everything demands too little: the minimum-fuel limit holds
     dx, y = f(np.array([-1.0, -1.0, -1.0]), u)
     assert float(y[0]) == pytest.approx(0.01)

@@ -22,6 +22,16 @@ def _seed_part(quick: bool) -> list[Section]:
                     "paper's figures, each with its claim checked.", subsections=seed)]
 
 
+def _engine_part(quick: bool) -> list[Section]:
+    from .engine_closed_loop import engine_sections
+
+    return [Section("engine", "Engine studies in closed loop", "The nonlinear engine under "
+                    "its governor and TIT / HP-speed limiters (FCU loop as a lag, vanes on "
+                    "their schedules): load acceptance, limiter engagement, and the effect "
+                    "of fuel flow and of air flow (IGV, PTS) on the dynamic performance.",
+                    subsections=engine_sections(quick))]
+
+
 def _loops_part(quick: bool) -> list[Section]:
     from .loop_validation import loop_sections
 
@@ -69,6 +79,7 @@ def report_parts(data: dict | None = None
     """The report's parts, in order; ``data`` = ``{"plant", "files", "free"}`` adds the
     measured-data part."""
     parts = [("loops", "position loops", _loops_part),
+             ("engine", "engine studies", _engine_part),
              ("seed", "seed reproduction", _seed_part)]
     if data and data.get("files"):
         parts.append(("data", "measured data", lambda quick: [data_section(

@@ -1,0 +1,822 @@
+"""Engine studies in closed loop: load acceptance with limiters, effect of fuel and air flow.
+
+The closed-loop engine is one explicit ODE (:func:`closed_loop_engine`), a
+:class:`plants.model.Plant` whose parameters are the engine's (symbolic, as in the
+engine's graph) and whose controller and actuator numbers are constants:
+
+- the nonlinear engine plant (12 states, ``plants.load("engine")``: its ``f`` and ``h``
+  with the inputs substituted);
+- the FCU loop as the governor sees it, :func:`design.fuel_actuator` (a first-order lag
+  at the FCU loop's bandwidth, the same model the governor was tuned on);
+- the IGV and PTS position loops, each a first-order lag at the EHSA loop spec's
+  bandwidth (``design.default_spec("igv").bandwidth``), commanded by the vane schedules
+  of :func:`design.default_vane_schedules` against corrected gas-generator speed (or by
+  the nominal angles when ``schedules=False``) plus a trim input;
+- the governor and the TIT / HP-speed limiters of :func:`design.engine_outer_loop`:
+  :meth:`design.LimiterSelection.function` (PI laws, min/max selection, tracking).
+
+It is simulated with CVODES by ``plant.simulate`` (stiff, exact Jacobian). The studies
+(:func:`load_acceptance`, :func:`limiter_engagement`, :func:`fuel_flow_effect`,
+:func:`air_flow_effect`) return :class:`validation.results.Section` objects;
+:func:`engine_sections` collects them for the report. See ``docs/validation.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+import plants
+from linearize import trim
+from plants.model import Plant, Signal
+
+from .results import (
+    Curve,
+    FigureSpec,
+    Section,
+    Table,
+    check_between,
+    check_le,
+    check_true,
+    guarded,
+)
+
+__all__ = ["ClosedLoopEngine", "closed_loop_engine", "engine_design", "load_acceptance",
+           "limiter_engagement", "fuel_flow_effect", "air_flow_effect", "engine_sections",
+           "response_time", "EXPECTED_SIGNS", "RATED_POWER"]
+
+RPM = math.pi / 30.0
+#: rated output shaft power [W] (seed: 1118.5 kW at 3000 rpm output)
+RATED_POWER = 1118.5e3
+#: the calibrated design-point TIT [K] (docs/plants/engine.md)
+DESIGN_TIT = 1463.15
+
+_LOOP_LABELS = ("governor", "TIT limiter", "HP-speed limiter")
+
+_CACHE: dict = {}
+
+
+def engine_design():
+    """The shipped engine plant and its outer loop (:func:`design.engine_outer_loop` at
+    rated power), computed once per process (tuning takes a few seconds)."""
+    if "design" not in _CACHE:
+        from design import engine_outer_loop
+
+        engine = plants.load("engine")
+        _CACHE["design"] = (engine, engine_outer_loop(plant=engine))
+    return _CACHE["design"]
+
+
+@dataclass
+class ClosedLoopEngine:
+    """The closed-loop plant and what it was built from.
+
+    Attributes
+    ----------
+    plant : plants.model.Plant
+        Inputs ``pt_speed_reference`` [rad/s], ``load_torque`` [N m],
+        ``ambient_pressure`` [Pa], ``ambient_temperature`` [K], ``igv_angle_trim``,
+        ``pts_angle_trim`` [rad] (added to the scheduled angles), ``tit_limit`` [K] and
+        ``hp_speed_limit`` [rad/s] (the controller's limits). Outputs: the engine's,
+        then ``fuel_demand``, ``selected`` (0 governor, 1 TIT limiter, 2 HP-speed
+        limiter), ``igv_command``, ``pts_command``, ``corrected_hp_speed``.
+    engine : plants.model.Plant
+    outer : dict
+        The result of :func:`design.engine_outer_loop`.
+    schedules : dict or None
+        The vane schedules used (None: vanes at their nominal angles).
+    fuel_bandwidth, vane_bandwidth : float
+        Bandwidths of the FCU lag and of the vane position-loop lags [rad/s].
+
+    ``plant.with_params(...)`` rebuilds the loop on an engine with other parameters,
+    with the same (not re-tuned) controller; the controller's limits are inputs.
+    """
+
+    plant: Plant
+    engine: Plant
+    outer: dict
+    schedules: dict | None
+    fuel_bandwidth: float
+    vane_bandwidth: float
+
+    @property
+    def rated_pt_speed(self) -> float:
+        return float(self.engine.nominal_state()[self.engine.state_index("pt_speed")])
+
+    def load_torque_for(self, power_fraction: float) -> float:
+        """Load torque [N m] absorbing ``power_fraction`` of the rated power at the rated
+        PT speed (the speed-proportional load term included)."""
+        w_out = self.rated_pt_speed / float(self.engine.params.gear_ratio)
+        c = float(self.engine.params.load_speed_coefficient)
+        return power_fraction * RATED_POWER / w_out - c * w_out
+
+    def steady(self, load_torque: float, step: float = 0.1, **inputs):
+        """Trimmed closed-loop steady state at ``load_torque`` (all states steady, the
+        other inputs nominal or as given).
+
+        Continuation from the design point in load steps of at most ``step`` of the
+        rated torque, each trim (Newton on the whole closed loop) starting from the
+        previous point. The first guess: the engine's design state, the FCU lag at the
+        design fuel flow, the vanes at their commands there, every integrator at the
+        value that makes its demand equal that fuel flow.
+        """
+        eng, cl = self.engine, self.plant
+        u_cl = cl.input_vector({"load_torque": load_torque, **inputs})
+        bias = float(self.outer["operating_point"].input("fuel_flow"))
+        wf = float(eng.nominal_inputs()[eng.input_index("fuel_flow")])
+        x = np.concatenate([eng.nominal_state(), [wf], eng.nominal_inputs()[
+            [eng.input_index("igv_angle"), eng.input_index("pts_angle")]],
+            np.full(len(self.outer["selection"].state_names), wf - bias)])
+        u_start = cl.input_vector({k: v for k, v in inputs.items()
+                                   if k in ("igv_angle_trim", "pts_angle_trim")})
+        y = cl.output(x, u_start)
+        x[eng.nstates + 1] = y[cl.output_index("igv_command")]
+        x[eng.nstates + 2] = y[cl.output_index("pts_command")]
+        rated = self.load_torque_for(1.0)
+        k_load = cl.input_index("load_torque")
+        l0 = float(u_start[k_load])
+        n = max(1, int(math.ceil(abs(load_torque - l0) / (step * rated) - 1e-9)))
+        op = None
+        for k in range(1, n + 1):
+            u_k = u_cl.copy()
+            u_k[k_load] = l0 + (load_torque - l0) * k / n
+            fix = dict(zip(cl.input_names, (float(v) for v in u_k)))
+            op = trim(cl, fix=fix, initial=(x, u_k) if op is None else (op.states, u_k))
+        if op is None or n == 0:
+            op = trim(cl, fix=dict(zip(cl.input_names, map(float, u_cl))), initial=(x, u_cl))
+        return op
+
+
+def closed_loop_engine(engine: Plant | None = None, outer: dict | None = None, *,
+                       schedules: bool = True, fuel_bandwidth: float | None = None,
+                       vane_bandwidth: float | None = None) -> ClosedLoopEngine:
+    """Build the closed-loop engine as one :class:`~plants.model.Plant`.
+
+    Parameters
+    ----------
+    engine, outer : optional
+        The engine plant and its :func:`design.engine_outer_loop` result (default: the
+        shipped engine, tuned once, :func:`engine_design`).
+    schedules : bool
+        Vanes on :func:`design.default_vane_schedules` (assumed numbers) against
+        corrected HP speed; False: vanes at their nominal angles (plus the trims).
+    fuel_bandwidth : float, optional
+        FCU loop bandwidth [rad/s]; default that of :func:`design.fuel_actuator`.
+    vane_bandwidth : float, optional
+        IGV/PTS position loop bandwidth [rad/s]; default the EHSA loop spec's.
+    """
+    from design import default_spec, default_vane_schedules, fuel_actuator
+    from design.governor import STANDARD_TEMPERATURE
+
+    if engine is None or outer is None:
+        engine, outer = engine_design()
+    sel = outer["selection"]
+    act = fuel_actuator() if fuel_bandwidth is None else fuel_actuator(fuel_bandwidth)
+    fuel_bw = float(-act.A[0, 0])
+    vane_bw = float(default_spec("igv").bandwidth if vane_bandwidth is None
+                    else vane_bandwidth)
+    x_e, u_e, p = engine.x, engine.u, engine.p
+    u_nom = engine.nominal_inputs()
+    x_nom = engine.nominal_state()
+    y_nom = engine.output(x_nom)
+
+    def isig(name, unit, desc, nominal, scale, display=None, low=None, high=None):
+        return Signal(name, unit, desc, display or unit, float(scale), float(nominal), low,
+                      high)
+
+    # external inputs of the closed loop
+    ins = [isig("pt_speed_reference", "rad/s", "PT speed reference", x_nom[
+               engine.state_index("pt_speed")], 2000.0, "rpm"),
+           engine.signal("load_torque"), engine.signal("ambient_pressure"),
+           engine.signal("ambient_temperature"),
+           isig("igv_angle_trim", "rad", "IGV angle added to the scheduled angle", 0.0, 0.1,
+                "deg"),
+           isig("pts_angle_trim", "rad", "PTS angle added to the scheduled angle", 0.0, 0.1,
+                "deg"),
+           isig("tit_limit", "K", "TIT limiter's limit", outer["limits"]["tit_limiter"],
+                1000.0),
+           isig("hp_speed_limit", "rad/s", "HP-speed limiter's limit",
+                outer["limits"]["hp_speed_limiter"], 4000.0, "rpm")]
+    u = ca.SX.sym("w", len(ins))
+    w = {s.name: u[k] for k, s in enumerate(ins)}
+
+    # controller and actuator states
+    xa = ca.SX.sym("fcu_loop_lag")
+    xv = ca.SX.sym("vanes", 2)
+    xq = ca.SX.sym("q", len(sel.state_names))
+
+    # engine inputs: fuel from the FCU lag, vanes from their lags, the rest external
+    if float(act.D[0, 0]) != 0.0:
+        from plants.errors import DesignError
+
+        raise DesignError("closed-loop engine: the fuel actuator must be strictly proper")
+    fuel = float(act.C[0, 0]) * xa
+    u_engine = ca.vertcat(*[{"fuel_flow": fuel, "igv_angle": xv[0], "pts_angle": xv[1]}.get(
+        n, w.get(n)) for n in engine.input_names])
+    f_e = ca.substitute(engine.f, u_e, u_engine)
+    h_e = ca.substitute(engine.h, u_e, u_engine)
+
+    def eng_out(name):
+        return h_e[engine.output_index(name)]
+
+    corrected = eng_out("hp_speed") / ca.sqrt(eng_out("T1") / STANDARD_TEMPERATURE)
+    base = {"igv": u_nom[engine.input_index("igv_angle")],
+            "pts": u_nom[engine.input_index("pts_angle")]}
+    vs = None
+    if schedules:
+        vs = default_vane_schedules(float(y_nom[engine.output_index("hp_speed")]
+                                          / math.sqrt(y_nom[engine.output_index("T1")]
+                                                      / STANDARD_TEMPERATURE)))
+        base = {k: vs[k].casadi(corrected) for k in ("igv", "pts")}
+    cmd_igv = base["igv"] + w["igv_angle_trim"]
+    cmd_pts = base["pts"] + w["pts_angle_trim"]
+
+    # the outer loop: LimiterSelection's own graph
+    meas = {"pt_speed_reference": w["pt_speed_reference"], "pt_speed": eng_out("pt_speed"),
+            "tit": eng_out("tit"), "hp_speed": eng_out("hp_speed"),
+            "tit_limiter_limit": w["tit_limit"],
+            "hp_speed_limiter_limit": w["hp_speed_limit"]}
+    missing = [n for n in sel.input_names if n not in meas]
+    if missing:
+        from plants.errors import DesignError
+
+        raise DesignError(f"closed-loop engine: selection input {missing[0]!r} is not "
+                          f"connected")
+    dq, y_sel = sel.function()(xq, ca.vertcat(*[meas[n] for n in sel.input_names]))
+    demand = y_sel[0]
+    dxa = float(act.A[0, 0]) * xa + float(act.B[0, 0]) * demand
+    dxv = vane_bw * (ca.vertcat(cmd_igv, cmd_pts) - xv)
+
+    x = ca.vertcat(x_e, xa, xv, xq)
+    f = ca.vertcat(f_e, dxa, dxv, dq)
+    h = ca.vertcat(h_e, demand, y_sel[1], cmd_igv, cmd_pts, corrected)
+
+    wf0 = float(u_nom[engine.input_index("fuel_flow")])
+    states = list(engine.states) + [
+        isig("fcu_loop_lag", "kg/s", "FCU loop lag state (fuel_actuator)", wf0 / float(
+            act.C[0, 0]), 0.05, "kg/h", 0.0),
+        isig("igv_angle", "rad", "IGV angle (position loop lag)",
+             u_nom[engine.input_index("igv_angle")], 0.1, "deg"),
+        isig("pts_angle", "rad", "PTS angle (position loop lag)",
+             u_nom[engine.input_index("pts_angle")], 0.1, "deg")] + [
+        isig(n, "kg/s", f"{n} (LimiterSelection)", 0.0, 0.05) for n in sel.state_names]
+    outputs = list(engine.outputs) + [
+        isig("fuel_demand", "kg/s", "selected fuel demand", 0.0, 0.05, "kg/h"),
+        isig("selected", "", "selected loop: 0 governor, 1 TIT, 2 HP speed", 0.0, 1.0),
+        isig("igv_command", "rad", "IGV angle command (schedule + trim)", 0.0, 0.1, "deg"),
+        isig("pts_command", "rad", "PTS angle command (schedule + trim)", 0.0, 0.1, "deg"),
+        isig("corrected_hp_speed", "rad/s", "N_HP / sqrt(T_1 / 288.15 K)", 0.0, 4000.0,
+             "rpm")]
+    plant = Plant(name="engine_closed_loop",
+                  description="engine + FCU lag + vane loops + governor/limiters",
+                  params=engine.params, states=tuple(states), inputs=tuple(ins),
+                  outputs=tuple(outputs), x=x, u=u, p=p, f=f, h=h, hold={},
+                  rebuild=lambda prm: closed_loop_engine(
+                      engine.with_params(prm), outer, schedules=schedules,
+                      fuel_bandwidth=fuel_bw, vane_bandwidth=vane_bw).plant)
+    return ClosedLoopEngine(plant, engine, outer, vs, fuel_bw, vane_bw)
+
+
+
+# ------------------------------------------------------------------ helpers
+def _run(plant, t, x0, inputs) -> dict:
+    """Simulate and return ``{"time": t, output name: array}``; fails loudly on NaN."""
+    r = plant.simulate(t, inputs=inputs, x0=x0)
+    out = {n: np.asarray(r.outputs[k]) for k, n in enumerate(plant.output_names)}
+    out["time"] = np.asarray(r.time)
+    return out
+
+
+def response_time(t, y, final: float, fraction: float = 0.632, start: float = 0.0) -> float:
+    """First time after ``start`` at which ``y`` has covered ``fraction`` of the way from
+    its value at ``start`` to ``final`` (inf if never) [s, from ``start``]."""
+    t, y = np.asarray(t), np.asarray(y)
+    k0 = int(np.searchsorted(t, start))
+    d = final - y[k0]
+    if d == 0 or not np.isfinite(d):
+        return float("nan")
+    hit = np.flatnonzero((y[k0:] - y[k0]) / d >= fraction)
+    return float(t[k0 + hit[0]] - t[k0]) if hit.size else float("inf")
+
+
+def _recovery_time(t, dev, start: float, end: float, band: float) -> float:
+    """Time after ``start`` of the last sample in [start, end) outside ``+-band``
+    (0 if none; inf if still outside at ``end``)."""
+    m = (t >= start) & (t < end)
+    tt, dd = t[m], np.abs(dev[m])
+    out = np.flatnonzero(dd > band)
+    if out.size == 0:
+        return 0.0
+    if out[-1] == dd.size - 1:
+        return float("inf")
+    return float(tt[out[-1] + 1] - start)
+
+
+def _selected_fractions(sel) -> dict:
+    sel = np.rint(np.asarray(sel)).astype(int)
+    return {label: float(np.mean(sel == k)) for k, label in enumerate(_LOOP_LABELS)}
+
+
+def _panels(t, panels, title):
+    """A figure of stacked panels: ``[(ylabel, {label: y}), ...]`` over ``t``."""
+    def draw(fig):
+        axes = []
+        for k, (ylabel, lines) in enumerate(panels):
+            ax = fig.add_subplot(len(panels), 1, k + 1, sharex=axes[0] if axes else None)
+            for label, (y, style) in lines.items():
+                ax.plot(t, y, style, label=label)
+            ax.set_ylabel(ylabel, fontsize=8)
+            ax.grid(True, alpha=0.3)
+            if len(lines) > 1:
+                ax.legend(fontsize=6, loc="best")
+            axes.append(ax)
+        axes[0].set_title(title)
+        axes[-1].set_xlabel("time [s]")
+    return draw
+
+
+# ------------------------------------------------------------ (a) load acceptance
+def load_acceptance(cl: ClosedLoopEngine | None = None, *, low: float = 0.5,
+                    high: float = 1.0, t_up: float = 1.0, t_down: float = 11.0,
+                    duration: float = 20.0, dt: float = 0.01,
+                    max_deviation_pct: float = 10.0, recovery_limit_s: float = 8.0,
+                    band_pct: float = 1.0, tit_limit: float | None = None,
+                    hp_speed_limit: float | None = None,
+                    key: str = "engine_load", title: str | None = None) -> Section:
+    """Load acceptance: load torque ``low`` -> ``high`` of rated at ``t_up`` and back at
+    ``t_down`` (PT speed reference constant, limiters active).
+
+    Checks (limits as parameters): PT speed deviation within ``max_deviation_pct``;
+    recovery to ``+-band_pct`` within ``recovery_limit_s`` after each step; TIT below the
+    engine's TIT limit (the plant's ``tit_limit``, 2200 K); HP speed below the plant's
+    ``hp_speed_limit``; no NaN; no surge flag. ``tit_limit``, ``hp_speed_limit``:
+    override the controller's limits (default: the plant's).
+    """
+    cl = cl or closed_loop_engine()
+    P = cl.plant
+    extra = {k: float(v) for k, v in (("tit_limit", tit_limit),
+                                      ("hp_speed_limit", hp_speed_limit)) if v is not None}
+    lim_tit = float(cl.engine.params.tit_limit)
+    lim_hp = float(cl.engine.params.hp_speed_limit)
+    ctrl_tit = extra.get("tit_limit", float(P.signal("tit_limit").nominal))
+    ctrl_hp = extra.get("hp_speed_limit", float(P.signal("hp_speed_limit").nominal))
+    l_lo, l_hi = cl.load_torque_for(low), cl.load_torque_for(high)
+    op = cl.steady(l_lo, **extra)
+    ref = float(op.input("pt_speed_reference"))
+    t = np.round(np.arange(0.0, duration + 0.5 * dt, dt), 9)
+    y = _run(P, t, op, {"load_torque": lambda s: l_hi if t_up <= s < t_down else l_lo,
+                        **extra})
+    dev = (y["pt_speed"] / ref - 1.0) * 100.0
+    up = (t >= t_up) & (t < t_down)
+    down = t >= t_down
+    droop = float(-dev[up].min())
+    over = float(dev[down].max())
+    rec_up = _recovery_time(t, dev, t_up, t_down, band_pct)
+    rec_down = _recovery_time(t, dev, t_down, t[-1] + dt, band_pct)
+    fr = _selected_fractions(y["selected"])
+    finite = all(np.all(np.isfinite(v)) for v in y.values())
+    tit_max, hp_max = float(y["tit"].max()), float(y["hp_speed"].max())
+    pct = f"{100 * low:.0f} % -> {100 * high:.0f} %"
+    checks = [
+        check_le(f"load {pct}: PT speed droop", droop, max_deviation_pct, "%",
+                 f"minimum {100 - droop:.2f} % of the reference at t = "
+                 f"{t[up][np.argmin(dev[up])]:.2f} s"),
+        check_le(f"load {100 * high:.0f} % -> {100 * low:.0f} %: PT speed overshoot", over,
+                 max_deviation_pct, "%"),
+        check_le(f"load {pct}: recovery to +-{band_pct:g} %", rec_up, recovery_limit_s, "s"),
+        check_le(f"load {100 * high:.0f} % -> {100 * low:.0f} %: recovery to "
+                 f"+-{band_pct:g} %", rec_down, recovery_limit_s, "s"),
+        check_le("TIT peak below the TIT limit", tit_max, lim_tit, "K",
+                 f"design-point TIT {DESIGN_TIT:.0f} K; peak {tit_max - DESIGN_TIT:+.1f} K "
+                 f"from it"),
+        check_le("HP speed peak below the HP-speed limit", hp_max / RPM, lim_hp / RPM, "rpm"),
+        check_true("no NaN in the closed-loop simulation", finite),
+        check_le("surge flag (largest)", float(y["surge_flag"].max()), 0.5, "-"),
+    ]
+    k_up = np.argmin(dev[up])
+    rows = [{"quantity": "PT speed droop after the load rise", "value": droop, "unit": "%"},
+            {"quantity": "PT speed overshoot after the load drop", "value": over, "unit": "%"},
+            {"quantity": f"recovery to +-{band_pct:g} % after the rise", "value": rec_up,
+             "unit": "s"},
+            {"quantity": f"recovery to +-{band_pct:g} % after the drop", "value": rec_down,
+             "unit": "s"},
+            {"quantity": "TIT peak", "value": tit_max, "unit": "K"},
+            {"quantity": "TIT limit (engine)", "value": lim_tit, "unit": "K"},
+            {"quantity": "TIT limit (controller)", "value": ctrl_tit, "unit": "K"},
+            {"quantity": "design-point TIT", "value": DESIGN_TIT, "unit": "K"},
+            {"quantity": "HP speed peak", "value": hp_max / RPM, "unit": "rpm"},
+            {"quantity": "HP speed limit (engine)", "value": lim_hp / RPM, "unit": "rpm"},
+            {"quantity": "HP speed limit (controller)", "value": ctrl_hp / RPM,
+             "unit": "rpm"},
+            {"quantity": "fuel flow peak", "value": float(y["fuel_flow"].max()) * 3600,
+             "unit": "kg/h"},
+            {"quantity": "fuel flow lowest", "value": float(y["fuel_flow"].min()) * 3600,
+             "unit": "kg/h"},
+            {"quantity": "shaft power at the droop", "value": float(
+                y["shaft_power"][up][k_up]) / 1e3, "unit": "kW"},
+            {"quantity": f"shaft power at {t_down - 1e-9:.0f} s", "value": float(
+                y["shaft_power"][up][-1]) / 1e3, "unit": "kW"}]
+    rows += [{"quantity": f"time fraction with the {k} selected", "value": 100 * v,
+              "unit": "%"} for k, v in fr.items()]
+    windows = []
+    sel = np.rint(y["selected"]).astype(int)
+    change = np.flatnonzero(np.diff(sel)) + 1
+    edges = np.concatenate([[0], change, [len(t)]])
+    for a, b in zip(edges[:-1], edges[1:]):
+        windows.append({"from [s]": float(t[a]), "to [s]": float(t[b - 1]),
+                        "selected": _LOOP_LABELS[sel[a]]})
+    text = (f"Load torque {pct} of rated ({l_lo:.0f} -> {l_hi:.0f} N m at the output "
+            f"shaft, i.e. {100 * low:.0f} -> {100 * high:.0f} % of 1118.5 kW at 3000 rpm) "
+            f"at t = {t_up:g} s and back at t = {t_down:g} s; PT speed reference constant "
+            f"at {ref / RPM:.0f} rpm; governor, TIT limiter (limit {ctrl_tit:.0f} K) and "
+            f"HP-speed limiter ({ctrl_hp / RPM:.0f} rpm) active with min/max selection; "
+            f"FCU loop as a {cl.fuel_bandwidth / (2 * math.pi):.0f} Hz lag; vanes "
+            f"{'on their schedules' if cl.schedules else 'at nominal angles'} through "
+            f"{cl.vane_bandwidth / (2 * math.pi):.0f} Hz position loops.")
+    sec = Section(key, title or f"Load acceptance {pct} and back", text, checks=checks,
+                  tables=[Table("Load acceptance", ["quantity", "value", "unit"], rows),
+                          Table("Selected loop over time", ["from [s]", "to [s]",
+                                                            "selected"], windows)])
+    sec.curves.append(Curve(key, "time_s", t, {
+        "pt_speed_pct_of_reference": 100 + dev, "tit_K": y["tit"],
+        "hp_speed_rpm": y["hp_speed"] / RPM, "lp_speed_rpm": y["lp_speed"] / RPM,
+        "fuel_flow_kg_h": y["fuel_flow"] * 3600, "shaft_power_kW": y["shaft_power"] / 1e3,
+        "selected_loop": y["selected"], "igv_angle_deg": np.degrees(y["igv_command"]),
+        "pts_angle_deg": np.degrees(y["pts_command"]), "surge_flag": y["surge_flag"]}))
+    sec.figures.append(FigureSpec(key, f"Load acceptance {pct} and back", _panels(t, [
+        ("PT speed [% ref]", {"PT speed": (100 + dev, "-")}),
+        ("TIT [K]", {"TIT": (y["tit"], "-"), "limit": (np.full_like(t, lim_tit), "r--")}),
+        ("speed [rpm]", {"HP": (y["hp_speed"] / RPM, "-"), "LP": (y["lp_speed"] / RPM,
+                                                                 "-")}),
+        ("fuel [kg/h]", {"fuel flow": (y["fuel_flow"] * 3600, "-")}),
+        ("power [kW]", {"shaft power": (y["shaft_power"] / 1e3, "-")}),
+        ("selected", {"0 gov, 1 TIT, 2 N_HP": (y["selected"], "-")}),
+    ], f"Load acceptance {pct} and back")))
+    sec.result = {"droop_pct": droop, "overshoot_pct": over, "recovery_up_s": rec_up,
+                  "recovery_down_s": rec_down, "tit_max": tit_max, "hp_max": hp_max,
+                  "fractions": fr, "outputs": y}
+    return sec
+
+
+def limiter_engagement(cl: ClosedLoopEngine | None = None, *, margin: float = 15.0,
+                       below: float = 50.0, tolerance: float = 2.0,
+                       t_up: float = 1.0, t_down: float = 11.0,
+                       duration: float = 20.0, dt: float = 0.01) -> Section:
+    """The TIT limiter engaging on the 50 -> 100 % load step.
+
+    Two cases, the controller's TIT limit lowered (the plant's 2200 K is never reached):
+
+    1. ``limit = TIT(100 %) + margin``: the limiter must keep the TIT at or below the
+       limit during the acceleration and be selected part of the time;
+    2. ``limit = TIT(100 %) - below``: the engine cannot carry the full load at rated
+       speed; the limiter must hold the TIT at the limit (within ``tolerance`` [K] at the
+       end of the high-load period, peak at most ``tolerance`` above it) while the PT
+       speed settles lower.
+    """
+    cl = cl or closed_loop_engine()
+    P = cl.plant
+    l_lo, l_hi = cl.load_torque_for(0.5), cl.load_torque_for(1.0)
+    tit100 = float(cl.steady(l_hi).output("tit"))
+    t = np.round(np.arange(0.0, duration + 0.5 * dt, dt), 9)
+    up = (t >= t_up) & (t < t_down)
+    sec = Section("engine_limiter", "Limiter engagement: TIT limit lowered",
+                  f"The 50 -> 100 % load step of the load-acceptance study with the "
+                  f"controller's TIT limit lowered: to {margin:g} K above the 100 % "
+                  f"steady TIT ({tit100:.1f} K), and to {below:g} K below it.")
+    curves, rows = {}, []
+    for label, lim in (("above", tit100 + margin), ("below", tit100 - below)):
+        op = cl.steady(l_lo, tit_limit=lim)
+        y = _run(P, t, op, {"load_torque": lambda s: l_hi if t_up <= s < t_down else l_lo,
+                            "tit_limit": lim})
+        fr = _selected_fractions(y["selected"])
+        peak = float(y["tit"].max())
+        end = int(np.flatnonzero(up)[-1])
+        speed_end = float(y["pt_speed"][end] / op.input("pt_speed_reference") * 100)
+        rows.append({"case": f"limit {lim:.1f} K ({label} the 100 % TIT)",
+                     "TIT peak [K]": peak, "TIT at 11 s [K]": float(y["tit"][end]),
+                     "PT speed at 11 s [%]": speed_end,
+                     "TIT limiter selected [%]": 100 * fr["TIT limiter"],
+                     "HP limiter selected [%]": 100 * fr["HP-speed limiter"]})
+        if label == "above":
+            sec.checks += [
+                check_le(f"TIT limit {lim:.1f} K: TIT peak at or below the limit", peak,
+                         lim, "K"),
+                check_between(f"TIT limit {lim:.1f} K: TIT limiter selected (time fraction)",
+                              100 * fr["TIT limiter"], 1.0, 100.0, "%"),
+            ]
+        else:
+            sec.checks += [
+                check_le(f"TIT limit {lim:.1f} K: TIT peak above the limit", peak - lim,
+                         tolerance, "K"),
+                check_le(f"TIT limit {lim:.1f} K: TIT held at the limit at the end of the "
+                         f"high load", abs(float(y["tit"][end]) - lim), tolerance, "K"),
+                check_true(f"TIT limit {lim:.1f} K: TIT limiter selected at the end of the "
+                           f"high load", int(round(y["selected"][end])) == 1),
+                check_le(f"TIT limit {lim:.1f} K: PT speed below the reference (power "
+                         f"limited by TIT)", speed_end, 99.0, "%"),
+            ]
+        curves[label] = (lim, y)
+    sec.tables.append(Table("Limiter engagement", list(rows[0]), rows))
+    cols = {}
+    for label, (_lim, y) in curves.items():
+        cols[f"tit_K_limit_{label}"] = y["tit"]
+        cols[f"selected_limit_{label}"] = y["selected"]
+        cols[f"pt_speed_rpm_limit_{label}"] = y["pt_speed"] / RPM
+        cols[f"fuel_flow_kg_h_limit_{label}"] = y["fuel_flow"] * 3600
+    sec.curves.append(Curve("engine_limiter", "time_s", t, cols))
+    (la, ya), (lb, yb) = curves["above"], curves["below"]
+    sec.figures.append(FigureSpec("engine_limiter", "TIT limiter engaging (lowered limits)",
+                                  _panels(t, [
+        ("TIT [K]", {f"limit {la:.0f} K": (ya["tit"], "C0-"),
+                     f"limit {lb:.0f} K": (yb["tit"], "C1-"),
+                     "limit (above)": (np.full_like(t, la), "C0:"),
+                     "limit (below)": (np.full_like(t, lb), "C1:")}),
+        ("PT speed [rpm]", {"above": (ya["pt_speed"] / RPM, "C0-"),
+                            "below": (yb["pt_speed"] / RPM, "C1-")}),
+        ("selected", {"above": (ya["selected"], "C0-"), "below": (yb["selected"], "C1--")}),
+    ], "TIT limiter: 50 -> 100 % load with lowered TIT limits")))
+    return sec
+
+
+# ------------------------------------------------- (b) effect of fuel flow
+def _open_loop_grid(duration: float) -> np.ndarray:
+    return np.unique(np.round(np.concatenate([np.linspace(0.0, 0.05, 251),
+                                              np.linspace(0.05, 1.0, 191),
+                                              np.linspace(1.0, duration, 200)]), 9))
+
+
+_OL_SIGNALS = ("tit", "hp_speed", "lp_speed", "pt_speed", "shaft_power", "sfc", "air_flow")
+
+
+def _open_loop_step(engine, name: str, value: float, duration: float):
+    """Engine open loop from the design point, input ``name`` stepped to ``value`` at
+    t = 0, the other inputs nominal; returns the outputs and the trimmed final state."""
+    x0 = engine.nominal_state()
+    t = _open_loop_grid(duration)
+    y = _run(engine, t, x0, {name: value})
+    final = trim(engine, fix={name: value}, initial=(x0, engine.input_vector({name: value})))
+    return y, final
+
+
+def fuel_flow_effect(engine=None, *, step: float = 0.10, duration: float = 20.0,
+                     tit_time_limit: float = 0.02, spool_range: tuple = (0.1, 5.0)
+                     ) -> Section:
+    """Open-loop fuel steps of ``+-step`` from the design fuel flow at constant load
+    torque, IGV and PTS at their nominal angles.
+
+    Numbers: TIT response time (63 % of its initial peak change), spool-speed time
+    constants (63 % of the trimmed final change), power and SFC changes. Checks: TIT,
+    spool speeds, power rise with fuel (fall without); TIT responds within
+    ``tit_time_limit`` [s]; HP, LP and PT time constants within ``spool_range`` [s].
+    """
+    engine = engine or engine_design()[0]
+    wf0 = float(engine.nominal_inputs()[engine.input_index("fuel_flow")])
+    y0 = engine.output(engine.nominal_state())
+    rows, checks, runs = [], [], {}
+    for sign in (+1, -1):
+        y, final = _open_loop_step(engine, "fuel_flow", wf0 * (1 + sign * step), duration)
+        t = y["time"]
+        runs[sign] = y
+        label = f"fuel {sign * step * 100:+.0f} %"
+        dtit = y["tit"] - y0[engine.output_index("tit")]
+        early = t <= 0.2
+        k_peak = int(np.argmax(sign * dtit[early]))
+        tit_time = response_time(t[:k_peak + 1], y["tit"][:k_peak + 1],
+                                 float(y["tit"][k_peak]))
+        row = {"case": label, "TIT response [ms]": 1e3 * tit_time,
+               "TIT initial peak [K]": float(dtit[k_peak])}
+        for n in ("hp_speed", "lp_speed", "pt_speed"):
+            tau = response_time(t, y[n], float(final.output(n)))
+            row[f"tau {n.split('_')[0].upper()} [s]"] = tau
+            checks.append(check_between(f"{label}: {n.replace('_', ' ')} time constant", tau,
+                                        *spool_range, "s"))
+        for n, unit, scale in (("tit", "K", 1.0), ("hp_speed", "rpm", 1 / RPM),
+                               ("lp_speed", "rpm", 1 / RPM), ("pt_speed", "rpm", 1 / RPM),
+                               ("shaft_power", "kW", 1e-3), ("air_flow", "kg/s", 1.0)):
+            d = float(final.output(n) - y0[engine.output_index(n)])
+            row[f"d {n} [{unit}]"] = d * scale
+            checks.append(check_true(f"{label}: {n.replace('_', ' ')} "
+                                     f"{'rises' if sign > 0 else 'falls'}", sign * d > 0,
+                                     f"change {d * scale:+.4g} {unit}"))
+        sfc0 = y0[engine.output_index("sfc")]
+        row["d sfc [%]"] = float(final.output("sfc") / sfc0 - 1) * 100
+        row["d power [%]"] = float(final.output("shaft_power")
+                                   / y0[engine.output_index("shaft_power")] - 1) * 100
+        checks.append(check_le(f"{label}: TIT response time", tit_time, tit_time_limit, "s"))
+        rows.append(row)
+    t = runs[1]["time"]
+    cols = {}
+    for sign, y in runs.items():
+        tag = "plus" if sign > 0 else "minus"
+        for n in _OL_SIGNALS:
+            cols[f"{n}_{tag}"] = y[n]
+    text = (f"Engine open loop from the design point (TIT 1463 K, 1118.5 kW): fuel flow "
+            f"stepped by +-{100 * step:g} % at t = 0, load torque, IGV, PTS and ambient "
+            f"constant. The load is a pure torque, so the PT speed (and with it the power) "
+            f"settles where the PT torque again equals the load. Time constants: time to "
+            f"63 % of the change to the trimmed new steady state; TIT response time: time "
+            f"to 63 % of its initial peak (the combustor's fast response, before the "
+            f"spools follow).")
+    sec = Section("engine_fuel", "Effect of fuel flow (open loop)", text, checks=checks,
+                  tables=[Table("Fuel flow steps", list(rows[0]), rows)],
+                  curves=[Curve("engine_fuel_steps", "time_s", t, cols)])
+    p, m = runs[1], runs[-1]
+    sec.figures.append(FigureSpec("engine_fuel_steps", "Open-loop fuel steps +-10 %", _panels(
+        t, [("TIT [K]", {"+": (p["tit"], "C0-"), "-": (m["tit"], "C1-")}),
+            ("HP speed [rpm]", {"+": (p["hp_speed"] / RPM, "C0-"),
+                                "-": (m["hp_speed"] / RPM, "C1-")}),
+            ("LP speed [rpm]", {"+": (p["lp_speed"] / RPM, "C0-"),
+                                "-": (m["lp_speed"] / RPM, "C1-")}),
+            ("PT speed [rpm]", {"+": (p["pt_speed"] / RPM, "C0-"),
+                                "-": (m["pt_speed"] / RPM, "C1-")}),
+            ("power [kW]", {"+": (p["shaft_power"] / 1e3, "C0-"),
+                            "-": (m["shaft_power"] / 1e3, "C1-")})],
+        "Open-loop fuel flow steps +-10 % (constant load torque)")))
+    zoom = t <= 0.05
+    sec.figures.append(FigureSpec("engine_fuel_tit_zoom", "TIT in the first 50 ms", _panels(
+        t[zoom] * 1e3, [("TIT [K]", {"+": (p["tit"][zoom], "C0-"),
+                                     "-": (m["tit"][zoom], "C1-")})],
+        "TIT after the fuel steps (time in ms)")))
+    sec.result = rows
+    return sec
+
+
+# ---------------------------------------------------- (c) effect of air flow
+#: expected signs of the open-loop steady sensitivities (constant fuel and load torque):
+#: ``(vane, output) -> sign`` with the reason (docs/plants/engine.md conventions)
+EXPECTED_SIGNS = {
+    ("igv", "air_flow"): (-1, "IGV + is swirl with the rotation: less LPC work, less air"),
+    ("igv", "tit"): (+1, "less air for the same fuel: hotter"),
+    ("pts", "air_flow"): (+1, "PTS + opens the PT stator: PT inlet pressure falls, the LPT "
+                              "expands more, the LP spool and its air flow rise"),
+    ("pts", "tit"): (-1, "more air for the same fuel: cooler"),
+    ("pts", "shaft_power"): (-1, "less expansion left for the PT"),
+    ("pts", "closed_fuel"): (+1, "the governor must add fuel to restore the PT power"),
+}
+
+
+def air_flow_effect(cl: ClosedLoopEngine | None = None, *, igv_step_deg: float = 5.0,
+                    pts_step_deg: float = 5.0, duration: float = 20.0,
+                    closed_duration: float = 15.0, dt: float = 0.01) -> Section:
+    """Effect of air flow: IGV and PTS steps open loop (constant fuel flow and load
+    torque) and closed loop (governor on, rated load), sensitivities with their
+    expected signs (:data:`EXPECTED_SIGNS`)."""
+    cl = cl or closed_loop_engine()
+    engine, P = cl.engine, cl.plant
+    u0 = engine.nominal_inputs()
+    y0 = engine.output(engine.nominal_state())
+    steps = {"igv": math.radians(igv_step_deg), "pts": math.radians(pts_step_deg)}
+    l_hi = cl.load_torque_for(1.0)
+    op = cl.steady(l_hi)
+    yc0 = P.output(op.states, op.inputs)
+    tc = np.round(np.arange(0.0, closed_duration + 0.5 * dt, dt), 9)
+    rows, sens_rows, checks = [], [], []
+    ol_runs, cl_runs, sens = {}, {}, {}
+    for vane, size in steps.items():
+        name = f"{vane}_angle"
+        finals, closed_finals = {}, {}
+        for sign in (+1, -1):
+            value = float(u0[engine.input_index(name)] + sign * size)
+            y, final = _open_loop_step(engine, name, value, duration)
+            ol_runs[(vane, sign)] = y
+            finals[sign] = final
+            yc = _run(P, tc, op, {f"{vane}_angle_trim": lambda s, a=sign * size:
+                                  a if s >= 1.0 else 0.0})
+            cl_runs[(vane, sign)] = yc
+            closed_finals[sign] = {n: float(yc[n][-1]) for n in yc}
+            dev = (yc["pt_speed"] / op.input("pt_speed_reference") - 1) * 100
+            label = f"{vane.upper()} {sign * math.degrees(size):+.0f} deg"
+            row = {"case": label}
+            for n, unit, sc in (("air_flow", "kg/s", 1.0), ("tit", "K", 1.0),
+                                ("hp_speed", "rpm", 1 / RPM), ("lp_speed", "rpm", 1 / RPM),
+                                ("pt_speed", "rpm", 1 / RPM), ("shaft_power", "kW", 1e-3)):
+                row[f"open: d {n} [{unit}]"] = float(final.output(n)
+                                                     - y0[engine.output_index(n)]) * sc
+            row["open: surge flag max"] = float(y["surge_flag"].max())
+            for n, key, sc in (("fuel_flow", "d fuel [kg/h]", 3600.0),
+                               ("tit", "d TIT [K]", 1.0),
+                               ("air_flow", "d air flow [kg/s]", 1.0),
+                               ("shaft_power", "d power [kW]", 1e-3)):
+                row[f"closed: {key}"] = float(closed_finals[sign][n]
+                                              - yc0[P.output_index(n)]) * sc
+            row["closed: peak PT speed deviation [%]"] = float(dev[np.argmax(np.abs(dev))])
+            row["closed: surge flag max"] = float(yc["surge_flag"].max())
+            rows.append(row)
+            checks.append(check_le(f"{label}: no surge flag (open and closed loop)",
+                                   max(row["open: surge flag max"],
+                                       row["closed: surge flag max"]), 0.5, "-"))
+        two = 2 * math.degrees(size)
+        s = {n: float(finals[1].output(n) - finals[-1].output(n)) / two
+             for n in ("air_flow", "tit", "shaft_power", "hp_speed", "lp_speed", "sfc")}
+        for n in ("fuel_flow", "tit", "shaft_power", "air_flow"):
+            s[f"closed_{n}"] = (closed_finals[1][n] - closed_finals[-1][n]) / two
+        s["closed_fuel"] = s["closed_fuel_flow"]
+        sens[vane] = s
+        sens_rows.append({
+            "vane": vane.upper(),
+            "d air / d angle [kg/s/deg]": s["air_flow"],
+            "d TIT / d angle [K/deg]": s["tit"],
+            "d power / d angle [kW/deg]": s["shaft_power"] / 1e3,
+            "d N_HP / d angle [rpm/deg]": s["hp_speed"] / RPM,
+            "d N_LP / d angle [rpm/deg]": s["lp_speed"] / RPM,
+            "closed: d fuel / d angle [kg/h/deg]": s["closed_fuel_flow"] * 3600,
+            "closed: d TIT / d angle [K/deg]": s["closed_tit"],
+            "closed: d power / d angle [kW/deg]": s["closed_shaft_power"] / 1e3})
+    for (vane, out), (sign, why) in EXPECTED_SIGNS.items():
+        v = sens[vane][out]
+        checks.append(check_true(f"sign of d {out.replace('closed_', 'closed-loop ')} / d "
+                                 f"{vane.upper()} angle is {'+' if sign > 0 else '-'}",
+                                 sign * v > 0, f"{v:+.4g} per deg: {why}"))
+    checks.append(check_le("closed loop: power held by the governor (largest change)",
+                           max(abs(r["closed: d power [kW]"]) for r in rows),
+                           0.01 * RATED_POWER / 1e3, "kW"))
+    text = (f"IGV and PTS stepped by +-{igv_step_deg:g} / +-{pts_step_deg:g} deg at the "
+            f"design point. Open loop: the engine plant with the fuel flow and the load "
+            f"torque constant (the power changes with the PT speed). Closed loop: the "
+            f"closed-loop engine at rated load, the angle trims stepped at t = 1 s through "
+            f"the vane position loops; the governor holds the PT speed, so the power returns "
+            f"to the load's and the fuel flow and TIT show the cost. Sensitivities: central "
+            f"differences of the new steady states [per deg]. Sign conventions "
+            f"(docs/plants/engine.md): IGV angle from axial, + = swirl with the rotation; "
+            f"PTS stagger change, + opens.")
+    sec = Section("engine_air", "Effect of air flow: IGV and PTS", text, checks=checks,
+                  tables=[Table("Sensitivities (steady, per deg)", list(sens_rows[0]),
+                                sens_rows),
+                          Table("Vane steps", list(rows[0]), rows)])
+    t = ol_runs[("igv", 1)]["time"]
+    cols, ccols = {}, {}
+    for (vane, sign), y in ol_runs.items():
+        tag = f"{vane}_{'plus' if sign > 0 else 'minus'}"
+        for n in ("air_flow", "tit", "hp_speed", "lp_speed", "pt_speed", "shaft_power"):
+            cols[f"{n}_{tag}"] = y[n]
+        yc = cl_runs[(vane, sign)]
+        for n in ("fuel_flow", "tit", "pt_speed", "shaft_power", "air_flow"):
+            ccols[f"{n}_{tag}"] = yc[n]
+    sec.curves += [Curve("engine_vanes_open_loop", "time_s", t, cols),
+                   Curve("engine_vanes_closed_loop", "time_s", tc, ccols)]
+
+    def lines(runs, n, sc=1.0):
+        return {f"{v.upper()} {'+' if s > 0 else '-'}": (y[n] * sc, f"C{k}-")
+                for k, ((v, s), y) in enumerate(runs.items())}
+
+    sec.figures += [
+        FigureSpec("engine_vanes_open_loop", "Open-loop vane steps (constant fuel)", _panels(
+            t, [("air flow [kg/s]", lines(ol_runs, "air_flow")),
+                ("TIT [K]", lines(ol_runs, "tit")),
+                ("LP speed [rpm]", lines(ol_runs, "lp_speed", 1 / RPM)),
+                ("power [kW]", lines(ol_runs, "shaft_power", 1e-3))],
+            "Open-loop IGV and PTS steps (fuel and load torque constant)")),
+        FigureSpec("engine_vanes_closed_loop", "Closed-loop vane steps (governor on)", _panels(
+            tc, [("fuel [kg/h]", lines(cl_runs, "fuel_flow", 3600)),
+                 ("TIT [K]", lines(cl_runs, "tit")),
+                 ("PT speed [rpm]", lines(cl_runs, "pt_speed", 1 / RPM)),
+                 ("power [kW]", lines(cl_runs, "shaft_power", 1e-3))],
+            "Closed-loop IGV and PTS steps at rated load (governor holds the PT speed)"))]
+    sec.result = sens
+    return sec
+
+
+# ---------------------------------------------------------------- the report part
+def engine_sections(quick: bool = False, progress=None) -> list[Section]:
+    """The engine studies in closed loop, each guarded (a failure becomes a failed
+    check). ``quick``: the same studies, shorter open-loop runs. ``progress(message)``
+    is called after each study."""
+    out = []
+    holder = {}
+
+    def model():
+        if "cl" not in holder:
+            holder["cl"] = closed_loop_engine()
+        return holder["cl"]
+
+    duration = 20.0  # the closed-loop runs are cheap; quick shortens the open-loop ones
+    studies = [
+        ("engine_load", "load acceptance",
+         lambda: load_acceptance(model(), duration=duration)),
+        ("engine_load_no_limiters", "load acceptance without limiters",
+         lambda: _without_limiters(model(), duration)),
+        ("engine_limiter", "limiter engagement",
+         lambda: limiter_engagement(model(), duration=duration)),
+        ("engine_fuel", "effect of fuel flow",
+         lambda: fuel_flow_effect(model().engine, duration=10.0 if quick else 20.0)),
+        ("engine_air", "effect of air flow",
+         lambda: air_flow_effect(model(), duration=10.0 if quick else 20.0,
+                                 closed_duration=10.0 if quick else 15.0)),
+    ]
+    for key, title, fn in studies:
+        out.extend(guarded(key, f"engine {title}", fn))
+        if progress:
+            progress(f"engine {title}")
+    return out
+
+
+def _without_limiters(cl: ClosedLoopEngine, duration: float) -> Section:
+    """The load acceptance with the limiters' limits raised out of reach (governor only):
+    shows what the limiters cost in droop and recovery."""
+    sec = load_acceptance(cl, duration=duration, key="engine_load_no_limiters",
+                          title="Load acceptance, limiters out of reach (comparison)",
+                          tit_limit=1e4, hp_speed_limit=1e5)
+    return sec
