@@ -50,6 +50,10 @@ def _figure_png(spec) -> str:
     else:
         fig = Figure(figsize=(7.5, 4.2))
         spec.draw(fig)
+        rows = max((ax.get_subplotspec().get_geometry()[0] for ax in fig.axes
+                    if ax.get_subplotspec() is not None), default=1)
+        if rows > 2:  # stacked panels get room to read
+            fig.set_size_inches(7.5, 1.5 * rows + 1.0)
         fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=90)
