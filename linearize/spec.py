@@ -136,6 +136,14 @@ class OperatingPointSpec:
         """
         value = _finite(name, value)
         kind = self._kind(name)
+        if kind in ("state", "input"):
+            sig = self.plant.signal(name)
+            low = -np.inf if sig.low is None else sig.low
+            high = np.inf if sig.high is None else sig.high
+            if not low <= value <= high:
+                raise TrimError(f"plant {self.plant.name!r}: {kind} {name} = {value:.6g} "
+                                f"{sig.unit} lies outside its range [{low:.6g}, {high:.6g}] "
+                                f"{sig.unit}")
         if kind == "state":
             self.state_known[name] = value
         elif kind == "input":

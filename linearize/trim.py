@@ -91,7 +91,8 @@ class _Problem:
                 self._newton = ca.rootfinder(
                     "trim", "newton", {"x": self._z, "p": self._q, "g": self._r},
                     {"abstol": 1e-12, "abstolStep": 1e-14, "max_iter": 60,
-                     "error_on_fail": False, "print_iteration": False})
+                     "error_on_fail": False, "print_iteration": False,
+                     "show_eval_warnings": False})
             except RuntimeError as exc:
                 self._newton_error = str(exc).strip().splitlines()[-1]
         return self._newton

@@ -411,7 +411,8 @@ class Plant:
         # scale each residual by its state's scale so that pressures and positions weigh alike
         gscaled = ca.Function("gs", [z], [g(z) / ca.DM(scale)])
         solver = ca.rootfinder("nominal", "newton", gscaled,
-                               {"abstol": 1e-12, "max_iter": 200, "error_on_fail": False})
+                               {"abstol": 1e-12, "max_iter": 200, "error_on_fail": False,
+                                "show_eval_warnings": False})
         zsol = np.asarray(solver(x0[free] / scale)).ravel()
         res = np.abs(np.asarray(gscaled(zsol)).ravel())
         if not np.all(np.isfinite(zsol)) or res.max() > 1e-6:

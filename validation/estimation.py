@@ -331,7 +331,8 @@ def _trim_equations(plant, s):
     g = ca.vertcat(*[f[i] / sx[i] for i in s.state_equations])
     g_fun = ca.Function("g", [z, q], [g])
     solver = ca.rootfinder(f"{plant.name}_fit_x0", "newton", {"x": z, "p": q, "g": g},
-                           {"abstol": 1e-12, "max_iter": 50, "error_on_fail": False})
+                           {"abstol": 1e-12, "max_iter": 50, "error_on_fail": False,
+                            "show_eval_warnings": False})
     g_jac = ca.Function("g_jac", [z, q], [ca.jacobian(g, z), ca.jacobian(g, q)])
     cache[s] = (g_fun, solver, g_jac)
     return cache[s]
