@@ -1,0 +1,114 @@
+"""turboctl modelset --plant P --grid name=start:stop:count ...: trim and linearize over a grid."""
+
+from __future__ import annotations
+
+from plants.errors import SignalError
+from plants.units import format_value, from_si, parse_quantity
+
+from ..common import atomic_write_text, dump_json, load_plant, print_table, signal_value
+from .linearize import model_json
+from .trim import add_plant_arguments, values
+
+
+def register(sub):
+    p = sub.add_parser(
+        "modelset", help="trim and linearize a plant over a grid of scheduling variables",
+        description="Trim and linearize the plant at every point of a grid of states, "
+        "inputs, outputs or parameters (a progress bar on stderr), e.g. the EHSA over supply "
+        "pressure x stroke: turboctl modelset --plant igv --grid 'supply_pressure=15 bar:37 "
+        "bar:3' --grid 'piston_position=6 mm:54 mm:3' --free current. Prints one row per "
+        "point (scheduling values and the solved inputs); --json FILE writes every model "
+        "(A, B, C, D, names, operating point) as 'turboctl linearize --json' does.")
+    add_plant_arguments(p)
+    p.add_argument("--grid", action="append", required=True,
+                   metavar="NAME=START:STOP:COUNT",
+                   help="a grid axis: name=start:stop:count or name=v1;v2;... (units as for "
+                   "--input; a parameter name schedules on that parameter)")
+    p.add_argument("--fix", action="append", metavar="NAME=VALUE",
+                   help="hold another state or input at a value at every point")
+    p.add_argument("--free", action="append", metavar="NAME", help="input to solve for")
+    p.add_argument("--input", action="append", metavar="NAME", help="input channel to keep")
+    p.add_argument("--output", action="append", metavar="NAME",
+                   help="output channel to keep")
+    p.add_argument("--json", metavar="FILE", help="write all models as JSON")
+    p.set_defaults(func=run)
+
+
+def _value(plant, name: str, text: str) -> float:
+    names = plant.state_names + plant.input_names + plant.output_names
+    if name in names:
+        return signal_value(plant, name, text)
+    spec = type(plant.params).spec(name)
+    try:
+        float(text)
+        if spec.display_unit != spec.unit:
+            raise SignalError(f"--grid {name}={text}: give a unit, e.g. '{text} "
+                              f"{spec.display_unit}'")
+    except ValueError:
+        pass
+    try:
+        return parse_quantity(text, spec.unit)
+    except ValueError as exc:
+        raise SignalError(f"--grid {name}={text}: {exc}") from None
+
+
+def parse_grid(plant, items: list[str]) -> dict[str, list[float]]:
+    """``name=start:stop:count`` or ``name=v1;v2;...`` items -> ``{name: values}`` (SI)."""
+    grid = {}
+    for item in items:
+        if "=" not in item:
+            raise SignalError(f"--grid {item!r}: expected name=start:stop:count")
+        name, spec = (s.strip() for s in item.split("=", 1))
+        if ":" in spec:
+            parts = spec.split(":")
+            if len(parts) != 3:
+                raise SignalError(f"--grid {item!r}: a range is start:stop:count")
+            try:
+                count = int(parts[2])
+            except ValueError:
+                raise SignalError(f"--grid {item!r}: count {parts[2]!r} is not an integer") \
+                    from None
+            if count < 1:
+                raise SignalError(f"--grid {item!r}: count must be >= 1")
+            lo, hi = (_value(plant, name, v.strip()) for v in parts[:2])
+            grid[name] = [lo] if count == 1 else [lo + (hi - lo) * k / (count - 1)
+                                                  for k in range(count)]
+        else:
+            grid[name] = [_value(plant, name, v.strip()) for v in spec.split(";") if v.strip()]
+        if not grid[name]:
+            raise SignalError(f"--grid {item!r}: no values")
+    return grid
+
+
+def _display(plant, name: str, value: float) -> str:
+    try:
+        sig = plant.signal(name)
+        unit, disp = sig.unit, sig.display_unit
+    except SignalError:
+        spec = type(plant.params).spec(name)
+        unit, disp = spec.unit, spec.display_unit
+    return f"{format_value(from_si(value, unit, disp), 5)} {disp}".strip()
+
+
+def run(args):
+    from linearize import model_set, text_progress
+
+    plant = load_plant(args.plant, args.set, args.params)
+    grid = parse_grid(plant, args.grid)
+    ms = model_set(plant, grid, fix=values(plant, args.fix, "--fix"), free=args.free,
+                   inputs=args.input, outputs=args.output, progress=text_progress())
+    free = list(args.free or [])
+    rows = []
+    for point, _sys, op in ms:
+        row = {n: _display(plant, n, v) for n, v in point.items()}
+        for n in free:
+            row[n] = _display(plant, n, op.input(n))
+        row["residual"] = f"{op.residual_norm:.2g}"
+        rows.append(row)
+    print_table(rows, list(rows[0]))
+    if args.json:
+        atomic_write_text(args.json, dump_json({
+            "plant": plant.name, "grid": grid,
+            "models": [dict(model_json(plant, sys, op), point=point)
+                       for point, sys, op in ms]}) + "\n")
+    return 0
