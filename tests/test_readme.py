@@ -1,0 +1,28 @@
+"""The README's Python examples run as written (those that need the user's own data
+excepted), and its first lines are the two fresh-machine commands."""
+
+import re
+from pathlib import Path
+
+import pytest
+
+README = Path(__file__).resolve().parent.parent / "README.md"
+# the measured-data example reads the user's own rig files; the same calls run in
+# tests/test_cli_data.py on synthetic records
+BLOCKS = [b for b in re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+          if "rig/run01.csv" not in b]
+
+
+@pytest.mark.parametrize("index", range(len(BLOCKS)))
+def test_readme_python_block_runs(index, tmp_path, monkeypatch):
+    block = BLOCKS[index]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(block, f"README block {index}", "exec"), {})
+
+
+def test_first_lines_are_the_install_and_run_commands():
+    lines = README.read_text().splitlines()
+    assert lines[3].startswith("python3 -m pip install -e . && turboctl report")
+    assert lines[4] == "python3 -m pip install -e '.[test]' && python3 -m pytest -q"
+    ci = (README.parent / ".ci" / "run").read_text()
+    assert "python3 -m pip install -e '.[test]'" in ci and "python3 -m pytest -q" in ci
