@@ -39,6 +39,9 @@ LOOP_GRIDS = {
     "pts": {"supply_pressure": [15e5, 26e5, 37e5], "stroke_fraction": [0.1, 0.5, 0.9]},
     "fcu": {"pump_speed": [0.6, 0.8, 1.0], "valve_fraction": [0.2, 0.5, 0.9]},
 }
+#: the supply-pressure disturbance of the EHSA checks (seed sec. 5.4: 37 and 15 bar)
+SUPPLY_DROP = 15e5
+
 QUICK_GRIDS = {
     "igv": {"supply_pressure": [15e5, 37e5], "stroke_fraction": [0.2, 0.8]},
     "pts": {"supply_pressure": [15e5, 37e5], "stroke_fraction": [0.2, 0.8]},
@@ -339,7 +342,8 @@ def _large_signal_section(name: str, gs, quick: bool) -> Section:
 
     sec = Section(f"loop_{name}_large", "Large signals and disturbances", "")
     if name in ("igv", "pts"):
-        point = {"supply_pressure": 37e5, "stroke_fraction": 0.1}
+        p_nom = plants.default_parameters(name).supply_pressure  # 37 bar
+        point = {"supply_pressure": p_nom, "stroke_fraction": 0.1}
     else:
         nominal = plants.load("fcu").nominal_inputs()[plants.load("fcu").input_index(
             "pump_speed")]
@@ -386,7 +390,7 @@ def _large_signal_section(name: str, gs, quick: bool) -> Section:
                                                      .outputs[loop.output]}, i, name)))
     # disturbances at mid travel
     if name in ("igv", "pts"):
-        mid = {"supply_pressure": 37e5, "stroke_fraction": 0.5}
+        mid = {"supply_pressure": p_nom, "stroke_fraction": 0.5}
         plant, op = _plant_and_op(name, mid)
         ctrl = gs.controller_at(mid, warn=False)
         loop = build_loop(name, mid).with_controller(ctrl)
@@ -394,12 +398,13 @@ def _large_signal_section(name: str, gs, quick: bool) -> Section:
         ref = float(op.state("piston_position"))
         stroke = plant.params.stroke
         drop = simulate_sampled_loop(plant, block, loop, 1.0, ref, x0=op, inputs={
-            "supply_pressure": lambda t: 37e5 if t < 0.1 else 15e5})
+            "supply_pressure": lambda t: p_nom if t < 0.1 else SUPPLY_DROP})
         dev = np.max(np.abs(drop.outputs["piston_position"] - ref)) / stroke * 100
-        sec.checks.append(check_le(f"{name} supply 37 -> 15 bar at hold: peak deviation", dev,
+        sec.checks.append(check_le(f"{name} supply {p_nom / 1e5:.0f} -> {SUPPLY_DROP / 1e5:.0f} "
+                                   f"bar at hold: peak deviation", dev,
                                    1.0, "% stroke"))
-        # a load of a quarter of the actuator's stall force at 37 bar
-        stall = 37e5 * math.pi / 4 * plant.params.piston_diameter**2
+        # a load of a quarter of the actuator's stall force at nominal supply
+        stall = p_nom * math.pi / 4 * plant.params.piston_diameter**2
         force = round(0.25 * stall, -1)
         load = simulate_sampled_loop(plant, block, loop, 1.0, ref, x0=op, inputs={
             "load_force": lambda t: 0.0 if t < 0.1 else force})
