@@ -18,6 +18,7 @@ from collections.abc import Mapping
 
 import plants
 from plants.errors import DesignError
+from plants.units import parse_value_list
 
 from .ecu import Ecu, Lvdt
 from .loops import FeedbackLoop
@@ -182,7 +183,7 @@ _LOOP_VARIABLES = {"igv": ("supply_pressure", "stroke_fraction"),
 
 
 def _variable_value(loop: str, name: str, text: str) -> float:
-    from plants.units import parse_quantity
+    from plants.units import parse_typed_value
 
     if loop not in _LOOP_VARIABLES:
         raise DesignError(f"unknown loop {loop!r}; known: {', '.join(LOOP_NAMES)}")
@@ -190,19 +191,11 @@ def _variable_value(loop: str, name: str, text: str) -> float:
         raise DesignError(f"loop {loop}: unknown scheduling variable {name!r}; use "
                           f"{', '.join(_LOOP_VARIABLES[loop])}")
     si, display = _VARIABLE_UNITS[name]
-    text = text.strip()
     try:
-        float(text)
-        bare = True
-    except ValueError:
-        bare = False
-    if bare and display:
-        raise DesignError(f"{name}={text}: give a unit, e.g. '{text} {display}'")
-    try:
-        value = parse_quantity(text, si or "dimensionless")
+        si = si or "dimensionless"
+        return parse_typed_value(text, si, display or si)
     except ValueError as exc:
-        raise DesignError(f"{name}={text}: {exc}") from None
-    return value
+        raise DesignError(f"{name}={text.strip()}: {exc}") from None
 
 
 def parse_point(loop: str, assignments: Mapping[str, str]) -> dict:
@@ -223,24 +216,10 @@ def parse_grid(loop: str, items: list[str] | None) -> dict:
             raise DesignError(f"--grid {item!r}: expected name=start:stop:count or "
                               f"name=v1;v2;...")
         name, spec = (s.strip() for s in item.split("=", 1))
-        if ":" in spec:
-            parts = spec.split(":")
-            if len(parts) != 3:
-                raise DesignError(f"--grid {item!r}: a range is start:stop:count")
-            try:
-                count = int(parts[2])
-            except ValueError:
-                raise DesignError(f"--grid {item!r}: count {parts[2]!r} is not an "
-                                  f"integer") from None
-            if count < 1:
-                raise DesignError(f"--grid {item!r}: count must be >= 1")
-            lo, hi = (_variable_value(loop, name, p) for p in parts[:2])
-            values = [lo] if count == 1 else [lo + (hi - lo) * k / (count - 1)
-                                              for k in range(count)]
-        else:
-            values = [_variable_value(loop, name, p) for p in spec.split(";") if p.strip()]
-        if not values:
-            raise DesignError(f"--grid {item!r}: no values")
+        try:
+            values = parse_value_list(spec, lambda text, n=name: _variable_value(loop, n, text))
+        except ValueError as exc:
+            raise DesignError(f"--grid {item!r}: {exc}") from None
         grid[name] = values
     if not grid:
         if loop not in SCHEDULING_VARIABLES or any(

@@ -14,7 +14,7 @@ import re
 from dataclasses import dataclass, fields, replace
 
 from plants.errors import DesignError
-from plants.units import parse_quantity
+from plants.units import parse_typed_value
 
 __all__ = ["LoopSpec", "SPEC_KEYS", "default_spec", "parse_spec"]
 
@@ -158,15 +158,9 @@ def _value(key: str, kind: str, text: str) -> float:
     if kind == "number":
         return _with_suffix(text, (), f"{key}")
     unit = {"time": "s", "length": "m", "force": "N"}[kind]
+    display = {"time": "ms", "length": "mm", "force": "N"}[kind]
     try:
-        float(text)
-    except ValueError:
-        pass
-    else:
-        raise DesignError(f"{key}={text}: give a unit, e.g. '{text} "
-                          f"{ {'time': 'ms', 'length': 'mm', 'force': 'N'}[kind]}'")
-    try:
-        return parse_quantity(text, unit)
+        return parse_typed_value(text, unit, display)
     except ValueError as exc:
         raise DesignError(f"{key}={text}: {exc}") from None
 

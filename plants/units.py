@@ -11,7 +11,8 @@ import math
 
 import pint
 
-__all__ = ["ureg", "to_si", "from_si", "parse_quantity", "format_value"]
+__all__ = ["ureg", "to_si", "from_si", "parse_quantity", "parse_typed_value", "parse_value_list",
+           "format_value"]
 
 ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
 ureg.define("percent_stroke = 0.01 = pct_stroke")
@@ -96,3 +97,33 @@ def _is_number(text: str) -> bool:
     except ValueError:
         return False
     return True
+
+
+def parse_typed_value(text: str | float, si_unit: str, display_unit: str) -> float:
+    """A value a person typed, in SI: like :func:`parse_quantity`, but a bare number is
+    refused where the natural unit is not the SI one (``15`` for a pressure shown in bar
+    would silently mean 15 Pa); raises ``ValueError`` saying which unit to give."""
+    if isinstance(text, str) and _is_number(text.strip()) and display_unit != si_unit:
+        raise ValueError(f"give a unit, e.g. '{text.strip()} {display_unit}'")
+    return parse_quantity(text.strip() if isinstance(text, str) else text, si_unit)
+
+
+def parse_value_list(spec: str, convert) -> list[float]:
+    """``"start:stop:count"`` (evenly spaced) or ``"v1;v2;..."`` -> values, each text
+    converted by ``convert(text)``; raises ``ValueError`` naming what is wrong."""
+    if ":" in spec:
+        parts = spec.split(":")
+        if len(parts) != 3:
+            raise ValueError("a range is start:stop:count")
+        try:
+            count = int(parts[2])
+        except ValueError:
+            raise ValueError(f"count {parts[2]!r} is not an integer") from None
+        if count < 1:
+            raise ValueError("count must be >= 1")
+        lo, hi = (convert(p.strip()) for p in parts[:2])
+        return [lo] if count == 1 else [lo + (hi - lo) * k / (count - 1) for k in range(count)]
+    values = [convert(p.strip()) for p in spec.split(";") if p.strip()]
+    if not values:
+        raise ValueError("no values")
+    return values

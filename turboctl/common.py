@@ -8,7 +8,7 @@ import json
 
 import plants
 from plants.errors import SignalError
-from plants.units import from_si, parse_quantity
+from plants.units import from_si, parse_typed_value
 from validation.files import atomic_path, atomic_write_text
 
 __all__ = [
@@ -49,14 +49,7 @@ def signal_value(plant, name: str, text: str) -> float:
     """
     sig = plant.signal(name)
     try:
-        float(text)
-        bare = True
-    except ValueError:
-        bare = False
-    if bare and sig.display_unit != sig.unit:
-        raise SignalError(f"{name}={text}: give a unit, e.g. '{text} {sig.display_unit}'")
-    try:
-        return parse_quantity(text, sig.unit)
+        return parse_typed_value(text, sig.unit, sig.display_unit)
     except ValueError as exc:
         raise SignalError(f"{name}={text}: {exc}") from None
 
@@ -69,13 +62,11 @@ def parameter_overrides(plant_name: str, items: list[str] | None) -> dict[str, s
     params = plants.default_parameters(plant_name)
     out = {}
     for k, v in raw.items():
-        spec = type(params).spec(k)
+        spec = params.spec(k)  # a plain or a coupled plant's parameter set
         try:
-            float(v)
-            if spec.display_unit != spec.unit:
-                raise SignalError(f"--set {k}={v}: give a unit, e.g. '{v} {spec.display_unit}'")
-        except ValueError:
-            pass
+            parse_typed_value(v, spec.unit, spec.display_unit)
+        except ValueError as exc:
+            raise SignalError(f"--set {k}={v}: {exc}") from None
         out[k] = v
     return out
 

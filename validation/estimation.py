@@ -45,7 +45,7 @@ import numpy as np
 
 from plants.errors import DataError, ParameterError, SimulationError, TrimError
 from plants.simulation import input_trajectory
-from plants.units import format_value, from_si, parse_quantity
+from plants.units import format_value, from_si, parse_typed_value
 
 from .compare import Comparison, compare, initial_condition, initial_operating_point
 from .data import Record, measured_outputs, noise_std
@@ -173,15 +173,7 @@ def _bound(name: str, text, spec) -> float:
     if not isinstance(text, str):
         return float(text)
     try:
-        float(text)
-        bare = True
-    except ValueError:
-        bare = False
-    if bare and spec.display_unit != spec.unit:
-        raise ParameterError(f"free parameter {name!r}: bound {text!r}: give a unit, e.g. "
-                             f"'{text} {spec.display_unit}'")
-    try:
-        return parse_quantity(text, spec.unit)
+        return parse_typed_value(text, spec.unit, spec.display_unit)
     except ValueError as exc:
         raise ParameterError(f"free parameter {name!r}: bound {text!r}: {exc}") from None
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from plants.errors import SignalError
-from plants.units import format_value, from_si, parse_quantity
+from plants.units import format_value, from_si, parse_typed_value, parse_value_list
 
 from ..common import atomic_write_text, dump_json, load_plant, print_table, signal_value
 from .linearize import model_json
@@ -38,16 +38,9 @@ def _value(plant, name: str, text: str) -> float:
     names = plant.state_names + plant.input_names + plant.output_names
     if name in names:
         return signal_value(plant, name, text)
-    spec = type(plant.params).spec(name)
+    spec = plant.params.spec(name)
     try:
-        float(text)
-        if spec.display_unit != spec.unit:
-            raise SignalError(f"--grid {name}={text}: give a unit, e.g. '{text} "
-                              f"{spec.display_unit}'")
-    except ValueError:
-        pass
-    try:
-        return parse_quantity(text, spec.unit)
+        return parse_typed_value(text, spec.unit, spec.display_unit)
     except ValueError as exc:
         raise SignalError(f"--grid {name}={text}: {exc}") from None
 
@@ -59,24 +52,12 @@ def parse_grid(plant, items: list[str]) -> dict[str, list[float]]:
         if "=" not in item:
             raise SignalError(f"--grid {item!r}: expected name=start:stop:count")
         name, spec = (s.strip() for s in item.split("=", 1))
-        if ":" in spec:
-            parts = spec.split(":")
-            if len(parts) != 3:
-                raise SignalError(f"--grid {item!r}: a range is start:stop:count")
-            try:
-                count = int(parts[2])
-            except ValueError:
-                raise SignalError(f"--grid {item!r}: count {parts[2]!r} is not an integer") \
-                    from None
-            if count < 1:
-                raise SignalError(f"--grid {item!r}: count must be >= 1")
-            lo, hi = (_value(plant, name, v.strip()) for v in parts[:2])
-            grid[name] = [lo] if count == 1 else [lo + (hi - lo) * k / (count - 1)
-                                                  for k in range(count)]
-        else:
-            grid[name] = [_value(plant, name, v.strip()) for v in spec.split(";") if v.strip()]
-        if not grid[name]:
-            raise SignalError(f"--grid {item!r}: no values")
+        try:
+            grid[name] = parse_value_list(spec, lambda text, n=name: _value(plant, n, text))
+        except SignalError:
+            raise
+        except ValueError as exc:
+            raise SignalError(f"--grid {item!r}: {exc}") from None
     return grid
 
 
