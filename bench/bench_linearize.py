@@ -28,8 +28,10 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import control  # noqa: E402
+from _common import best_of  # noqa: E402
 
 import plants  # noqa: E402
 from linearize import jacobians, linearize, trim  # noqa: E402
@@ -77,25 +79,13 @@ def python_control_point(plant, fix, free):
     return sysnl, x0, u0, ix, iu
 
 
-def time_call(fn, repeat):
-    best = np.inf
-    for _ in range(repeat):
-        t = time.perf_counter()
-        result = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, result
-
-
 def entry_error(plant, ours, theirs) -> float:
-    sx, su, sy = plant.state_scales(), plant.input_scales(), plant.output_scales()
+    from linearize.verification import scaled_blocks
+
     worst = 0.0
-    for r, o, row, col in ((ours[0], theirs[0], sx, sx), (ours[1], theirs[1], sx, su),
-                           (ours[2], theirs[2], sy, sx), (ours[3], theirs[3], sy, su)):
-        rs = np.asarray(r) * col[None, :] / row[:, None]
-        os_ = np.asarray(o) * col[None, :] / row[:, None]
+    for rs, os_ in zip(scaled_blocks(plant, ours), scaled_blocks(plant, theirs)):
         rowmax = np.max(np.abs(rs), axis=1, keepdims=True)
-        mask = np.abs(rs) >= 1e-3 * rowmax
-        mask &= rowmax > 0
+        mask = (np.abs(rs) >= 1e-3 * rowmax) & (rowmax > 0)
         if mask.any():
             worst = max(worst, float(np.max(np.abs(os_ - rs)[mask] / np.abs(rs)[mask])))
     return worst
@@ -122,7 +112,7 @@ def main(argv=None):
             op = trim(plant, **trim_kw)
             return op, linearize(plant, op)
 
-        t_ours, (op, sys_ours) = time_call(ours, args.repeat)
+        t_ours, (op, sys_ours) = best_of(ours, args.repeat)
         sysnl, x0, u0, ix, iu = python_control_point(plant, fix, free)
 
         def theirs(sysnl=sysnl, x0=x0, u0=u0, ix=ix, iu=iu):
@@ -135,7 +125,7 @@ def main(argv=None):
                 raise RuntimeError("python-control found no operating point")
             return opc, opc.result, control.linearize(sysnl, opc.states, opc.inputs)
 
-        t_pc, (opc, result, sys_pc) = time_call(theirs, max(args.repeat // 4, 2))
+        t_pc, (opc, result, sys_pc) = best_of(theirs, max(args.repeat // 4, 2))
         ref = jacobians(plant, op)
         # python-control's linearization at OUR point (Jacobian accuracy alone) ...
         sys_pc_at_ours = control.linearize(sysnl, op.states, op.inputs)

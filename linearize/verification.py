@@ -20,7 +20,7 @@ import numpy as np
 from .linear import _point, linearize
 
 __all__ = ["finite_difference_jacobians", "step_comparison", "StepComparison",
-           "jacobian_error"]
+           "jacobian_error", "scaled_blocks"]
 
 
 def finite_difference_jacobians(plant, op, relative_step: float = 1e-6):
@@ -48,17 +48,21 @@ def finite_difference_jacobians(plant, op, relative_step: float = 1e-6):
     return A, B, C, D
 
 
+def scaled_blocks(plant, matrices) -> list[np.ndarray]:
+    """``A, B, C, D`` with each entry scaled to the plant's signal scales,
+    ``J_ij * scale_j / scale_i``, so pressures and micrometres compare alike."""
+    sx, su, sy = plant.state_scales(), plant.input_scales(), plant.output_scales()
+    return [np.asarray(m) * col[None, :] / row[:, None]
+            for m, row, col in zip(matrices, (sx, sx, sy, sy), (sx, su, sx, su))]
+
+
 def jacobian_error(plant, reference, other) -> float:
     """Largest error of ``other`` (A, B, C, D) against ``reference``, each entry scaled
-    to the plant's signal scales (``J_ij * scale_j / scale_i``) and divided by the
-    largest scaled entry of its row (so that tiny couplings do not dominate)."""
-    sx, su, sy = plant.state_scales(), plant.input_scales(), plant.output_scales()
+    (:func:`scaled_blocks`) and divided by the largest scaled entry of its row (so that
+    tiny couplings do not dominate)."""
     worst = 0.0
-    for ref, oth, row, col in ((reference[0], other[0], sx, sx), (reference[1], other[1], sx, su),
-                               (reference[2], other[2], sy, sx), (reference[3], other[3], sy, su)):
-        r = np.asarray(ref) * col[None, :] / row[:, None]
-        o = np.asarray(oth) * col[None, :] / row[:, None]
-        rownorm = np.max(np.abs(r), axis=1, keepdims=True)
+    for r, o in zip(scaled_blocks(plant, reference), scaled_blocks(plant, other)):
+        rownorm = np.max(np.abs(r), axis=1, keepdims=True) if r.size else r
         rownorm = np.where(rownorm > 0, rownorm, 1.0)
         if r.size:
             worst = max(worst, float(np.max(np.abs(o - r) / rownorm)))
