@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from .ehsa import EhsaParameters, ehsa_equations
 from .elements import chamber_pressure_rate, orifice_flow, transition_pressure
 from .engine import EngineParameters, engine_equations
+from .engine.assembly import load_and_ambient_inputs
 from .fcu import FcuParameters, fcu_equations
 from .model import ModelBuilder, Plant
 from .parameters import CompositeParameters, ParameterSet, parameter
@@ -77,14 +78,7 @@ def build_turboshaft(params: TurboshaftParameters, name: str = "turboshaft") -> 
                     nominal=params.igv.null_current, scale=0.1, low=0.0, high=1.0)
     pts_i = b.input("pts_current", "A", "PTS EHSA solenoid current",
                     nominal=params.pts.null_current, scale=0.1, low=0.0, high=1.0)
-    load = b.input("load_torque", "N*m", "load torque on the output shaft",
-                   nominal=e.load_torque_nominal, scale=1000.0, low=0.0)
-    p_amb = b.input("ambient_pressure", "Pa", "ambient pressure",
-                    nominal=e.ambient_pressure_nominal, scale=1e5, display="kPa",
-                    low=5e4, high=1.1e5)
-    t_amb = b.input("ambient_temperature", "K", "ambient temperature",
-                    nominal=e.ambient_temperature_nominal, scale=100.0, low=230.0,
-                    high=330.0)
+    load, p_amb, t_amb = load_and_ambient_inputs(b, e)
     turboshaft_equations(b, fuel_i, igv_i, pts_i, load, p_amb, t_amb)
     _seed_initial_guesses(b, params)
     return b.build(rebuild=lambda prm: build_turboshaft(prm, name))

@@ -260,6 +260,14 @@ def build_engine(params: EngineParameters, name: str = "engine") -> Plant:
     pts = b.input("pts_angle", "rad", "PTS stagger change from design (+ opens)",
                   nominal=n.pts_angle_nominal, scale=0.1, display=DEG,
                   low=math.radians(-20.0), high=math.radians(20.0))
+    load, p_amb, t_amb = load_and_ambient_inputs(b, n)
+    engine_equations(b, fuel, igv, pts, load, p_amb, t_amb)
+    return b.build(rebuild=lambda prm: build_engine(prm, name))
+
+
+def load_and_ambient_inputs(b: ModelBuilder, n):
+    """Declare the inputs every plant with this engine has: load torque and ambient
+    pressure and temperature (nominal values from the engine parameters ``n``)."""
     load = b.input("load_torque", "N*m", "load torque on the output shaft",
                    nominal=n.load_torque_nominal, scale=1000.0, low=0.0)
     p_amb = b.input("ambient_pressure", "Pa", "ambient pressure",
@@ -268,8 +276,7 @@ def build_engine(params: EngineParameters, name: str = "engine") -> Plant:
     t_amb = b.input("ambient_temperature", "K", "ambient temperature",
                     nominal=n.ambient_temperature_nominal, scale=100.0,
                     low=230.0, high=330.0)
-    engine_equations(b, fuel, igv, pts, load, p_amb, t_amb)
-    return b.build(rebuild=lambda prm: build_engine(prm, name))
+    return load, p_amb, t_amb
 
 
 def engine_equations(b: ModelBuilder, fuel_flow, igv_angle, pts_angle, load_torque,
