@@ -36,8 +36,9 @@ from .elements import (
     transition_pressure,
 )
 from .errors import ParameterError
+from .fluid import HydraulicFluidParameters
 from .model import ModelBuilder, Plant
-from .parameters import ParameterSet, parameter
+from .parameters import parameter
 from .vanes import vane_angle_from_stroke
 
 __all__ = ["EhsaParameters", "build_ehsa", "ehsa_equations"]
@@ -46,19 +47,10 @@ MM = "mm"
 
 
 @dataclass(frozen=True, kw_only=True)
-class EhsaParameters(ParameterSet):
-    """Parameters of the contactless-spool EHSA (SI inside; display units for tables)."""
+class EhsaParameters(HydraulicFluidParameters):
+    """Parameters of the contactless-spool EHSA (SI inside; display units for tables);
+    the oil's are those of :class:`~plants.fluid.HydraulicFluidParameters`."""
 
-    # fluid
-    density: float = parameter("kg/m**3", "hydraulic oil density", positive=True)
-    bulk_modulus: float = parameter("Pa", "effective bulk modulus (oil, hoses, air)",
-                                    display="bar", positive=True)
-    dynamic_viscosity: float = parameter("Pa*s", "oil dynamic viscosity", display="mPa*s",
-                                         positive=True)
-    discharge_coefficient: float = parameter("", "orifice discharge coefficient",
-                                             low=0.0, low_open=True, high=1.0)
-    critical_reynolds: float = parameter("", "orifice laminar/turbulent transition Re",
-                                         positive=True)
     # supply
     supply_pressure: float = parameter("Pa", "nominal supply pressure p1 (an input)",
                                        display="bar", positive=True)

@@ -43,8 +43,9 @@ from .elements import (
     transition_pressure,
 )
 from .errors import ParameterError
+from .fluid import HydraulicFluidParameters
 from .model import ModelBuilder, Plant
-from .parameters import ParameterSet, parameter
+from .parameters import parameter
 
 __all__ = ["FcuParameters", "build_fcu", "fcu_equations", "register_plants"]
 
@@ -53,22 +54,13 @@ LPM = "L/min"
 
 
 @dataclass(frozen=True, kw_only=True)
-class FcuParameters(ParameterSet):
+class FcuParameters(HydraulicFluidParameters):
     """Parameters of the fuel control unit (SI inside; display units for tables)."""
 
-    # fuel
-    density: float = parameter("kg/m**3", "fuel density", positive=True)
-    bulk_modulus: float = parameter("Pa", "effective bulk modulus of fuel and passages",
-                                    display="bar", positive=True)
-    dynamic_viscosity: float = parameter("Pa*s", "fuel dynamic viscosity", display="mPa*s",
-                                         positive=True)
-    discharge_coefficient: float = parameter("", "orifice discharge coefficient C_d",
-                                             low=0.0, low_open=True, high=1.0)
+    # fuel: density, bulk modulus, viscosity, C_d, Re_cr from HydraulicFluidParameters
     short_tube_discharge_coefficient: float = parameter(
         "", "damping-hole (short tube) discharge coefficient C_d,st (eq 54)",
         low=0.0, low_open=True, high=1.0)
-    critical_reynolds: float = parameter("", "orifice laminar/turbulent transition Re",
-                                         positive=True)
     short_tube_critical_reynolds: float = parameter(
         "", "damping-hole (short tube) laminar/turbulent transition Re", positive=True)
     # boundaries and nominal inputs
