@@ -368,27 +368,38 @@ def fcu_authority(schedules: EngineSchedules | None = None, engine=None, *,
                   cold_temperature: float = 243.15, required_headroom: float = 0.10) -> dict:
     """The FCU's full-opening delivery against the fuel the engine may ask for.
 
-    Cases (each: fuel asked [kg/s] and headroom = delivery / asked - 1):
+    Cases that count (each: fuel asked [kg/s] and headroom = delivery / asked - 1):
 
     - ``rated``: the design-point fuel flow;
     - ``isa_accel``: the acceleration schedule times P3 on the ISA operating line at
       100 % physical HP speed (rated), the most it allows there;
-    - ``cold_rated``: the rated power on the cold day (vanes nominal);
-    - ``cold_max``: the cold day (``cold_temperature``, sea level): HP speed at the
-      HP-speed limit, PT at rated speed, vanes on their corrected-speed schedules,
-      steady; ``cold_accel``: the acceleration schedule's maximum at that point.
+    - ``cold_rated``: the rated power on the cold day (``cold_temperature``, sea level,
+      vanes nominal): the cold day's maximum, since the engine is flat-rated (the
+      vehicle drivetrain absorbs the rated power at the rated output speed, which the
+      governor and the PT-speed limiter hold);
+    - ``cold_accel``: the acceleration schedule's maximum at that point.
 
-    ``ok`` is True when every case has at least ``required_headroom``.
+    Beyond the flat rating (``beyond_rating``, reported, not counted): the cold day with
+    the HP spool at its speed limit and the PT at rated speed, steady (``cold_hp_limit``;
+    it needs a load larger than the drivetrain) and the acceleration schedule there
+    (``cold_hp_limit_accel``).
+
+    ``ok`` is True when every counted case has at least ``required_headroom``;
+    ``resize_factor`` is the metering-area factor that gives it (1 when ``ok``).
     """
     from linearize import nominal_operating_point, trim
     engine = engine or plants.load("engine")
     schedules = schedules or load_schedules()
     delivery = fcu_max_delivery()
     nominal = nominal_operating_point(engine)
-    cases = {"rated": float(nominal.input("fuel_flow"))}
-    n_c = corrected_speed(float(nominal.output("hp_speed")), float(nominal.output("T1")))
-    cases["isa_accel"] = float(schedules.fuel_limit("accel", n_c, float(nominal.output("p3")),
-                                                    float(nominal.output("T1"))))
+    pt_speed = float(nominal.state("pt_speed"))
+
+    def accel_fuel(op) -> float:
+        n_c = corrected_speed(float(op.output("hp_speed")), float(op.output("T1")))
+        return float(schedules.fuel_limit("accel", n_c, float(op.output("p3")),
+                                          float(op.output("T1"))))
+
+    cases = {"rated": float(nominal.input("fuel_flow")), "isa_accel": accel_fuel(nominal)}
     op = nominal
     n_max = float(engine.params.hp_speed_limit)
     steps = 6
@@ -399,23 +410,26 @@ def fcu_authority(schedules: EngineSchedules | None = None, engine=None, *,
         n_c = n / math.sqrt(float(op.output("T1")) / STANDARD_TEMPERATURE)
         vanes, _ = _vane_angles(engine, n_c)
         op = trim(engine, fix={"ambient_temperature": t_amb, "hp_speed": n,
-                               "pt_speed": float(nominal.state("pt_speed")),
+                               "pt_speed": pt_speed,
                                "igv_angle": vanes["igv"], "pts_angle": vanes["pts"]},
                   free=["fuel_flow", "load_torque"], initial=op)
-    n_c = float(corrected_speed(float(op.output("hp_speed")), float(op.output("T1"))))
-    cases["cold_max"] = float(op.input("fuel_flow"))
+    beyond = {"cold_hp_limit": float(op.input("fuel_flow")),
+              "cold_hp_limit_accel": accel_fuel(op)}
     cold_power = float(op.output("shaft_power"))
-    rated = trim(engine, fix={"ambient_temperature": cold_temperature,
-                              "pt_speed": float(nominal.state("pt_speed")),
+    cold_n_c = float(corrected_speed(float(op.output("hp_speed")), float(op.output("T1"))))
+    rated = trim(engine, fix={"ambient_temperature": cold_temperature, "pt_speed": pt_speed,
                               "shaft_power": float(nominal.output("shaft_power"))},
                  free=["fuel_flow", "load_torque"], initial=op)
     cases["cold_rated"] = float(rated.input("fuel_flow"))
-    cases["cold_accel"] = float(schedules.fuel_limit("accel", n_c, float(op.output("p3")),
-                                                     float(op.output("T1"))))
+    cases["cold_accel"] = accel_fuel(rated)
+
+    def headroom(fuel: float) -> dict:
+        return {"fuel_flow": fuel, "headroom": delivery / fuel - 1.0}
+
     result = {"delivery": delivery, "required_headroom": required_headroom,
-              "cold_corrected_hp_speed": n_c, "cold_power": cold_power,
-              "cases": {k: {"fuel_flow": v, "headroom": delivery / v - 1.0}
-                        for k, v in cases.items()}}
+              "cold_corrected_hp_speed": cold_n_c, "cold_power": cold_power,
+              "cases": {k: headroom(v) for k, v in cases.items()},
+              "beyond_rating": {k: headroom(v) for k, v in beyond.items()}}
     worst = max(cases.values())
     result["ok"] = all(c["headroom"] >= required_headroom for c in result["cases"].values())
     result["resize_factor"] = max(1.0, (1.0 + required_headroom) * worst / delivery)
@@ -447,9 +461,14 @@ def main(argv=None) -> int:
                 print(f"  {line}")
             return 1 if diffs else 0
         r = fcu_authority(load_schedules(args.file))
-        print(f"FCU full-opening delivery {r['delivery'] * 3600:.1f} kg/h; cold-day maximum "
-              f"(HP-speed limit) {r['cold_power'] / 1e3:.0f} kW")
+        print(f"FCU full-opening delivery {r['delivery'] * 3600:.1f} kg/h "
+              f"(required headroom {100 * r['required_headroom']:.0f} %)")
         for k, c in r["cases"].items():
+            print(f"  {k}: {c['fuel_flow'] * 3600:.1f} kg/h, headroom "
+                  f"{100 * c['headroom']:+.1f} %")
+        print(f"beyond the flat rating (not counted): the cold day at the HP-speed limit, "
+              f"{r['cold_power'] / 1e3:.0f} kW")
+        for k, c in r["beyond_rating"].items():
             print(f"  {k}: {c['fuel_flow'] * 3600:.1f} kg/h, headroom "
                   f"{100 * c['headroom']:+.1f} %")
         print("ok" if r["ok"] else f"lacks headroom: resize the metering area by "

@@ -167,32 +167,45 @@ def test_design_point_breakpoint_keeps_the_hpc_margin_and_the_flameout_margin(en
 
 # ------------------------------------------------------------------ FCU authority
 def test_fcu_full_opening_delivery_is_the_fcu_files_figure():
-    # plants/data/fcu.toml sizes the metering bore for 0.10 kg/s at the 4 bar head
-    assert fcu_max_delivery() == pytest.approx(0.10, rel=0.03)
+    # plants/data/fcu.toml sizes the metering bore for 0.110 kg/s at the 4 bar head
+    assert fcu_max_delivery() == pytest.approx(0.110, rel=1e-3)
 
 
 def test_fcu_authority_cases_and_verdict(engine, shipped):
     r = fcu_authority(shipped, engine)
-    c = r["cases"]
+    c, beyond = r["cases"], r["beyond_rating"]
     assert c["rated"]["fuel_flow"] == pytest.approx(
         float(engine.params.fuel_flow_nominal), rel=1e-6)
-    # the recalibrated engine (variable c_p) burns 308 kg/h at rated: 18.8 % below the
-    # FCU's 366 kg/h; the acceleration schedule's fuel at rated still fits (3 %)
-    assert c["rated"]["headroom"] > 0.15 and c["isa_accel"]["headroom"] > 0.0
-    # -30 C at the HP-speed limit: denser air, 114 % corrected speed, far more fuel than
-    # at ISA rated; the acceleration schedule asks more again
-    assert c["cold_max"]["fuel_flow"] > 1.5 * c["rated"]["fuel_flow"]
-    assert c["cold_accel"]["fuel_flow"] > c["cold_max"]["fuel_flow"]
-    # ... and less than rated for the rated power (a cold engine is more efficient)
+    # the recalibrated engine (variable c_p) burns 308 kg/h at rated; the acceleration
+    # schedule asks 355 kg/h there: the valve is sized for 10 % above that
+    assert c["isa_accel"]["fuel_flow"] > c["rated"]["fuel_flow"]
+    assert c["isa_accel"]["headroom"] == pytest.approx(0.116, abs=0.01)
+    # the cold day's flat-rated maximum takes less fuel than rated at ISA (a cold engine is
+    # more efficient), and so does the acceleration schedule there
     assert c["cold_rated"]["fuel_flow"] < c["rated"]["fuel_flow"]
+    assert c["cold_accel"]["fuel_flow"] < c["isa_accel"]["fuel_flow"]
+    # -30 C at the HP-speed limit (beyond the flat rating: a load larger than the
+    # drivetrain): denser air, 114 % corrected speed, far more fuel; reported, not counted
+    assert beyond["cold_hp_limit"]["fuel_flow"] > 1.5 * c["rated"]["fuel_flow"]
+    assert beyond["cold_hp_limit"]["headroom"] < 0.0
+    assert beyond["cold_hp_limit_accel"]["fuel_flow"] > beyond["cold_hp_limit"]["fuel_flow"]
     worst = max(v["fuel_flow"] for v in c.values())
     assert r["ok"] == (r["delivery"] >= 1.1 * worst)
     assert r["resize_factor"] == pytest.approx(max(1.0, 1.1 * worst / r["delivery"]),
                                                rel=1e-9)
-    # today's valve (0.10 kg/s) lacks that authority: the report's finding (this line
-    # flips when plants/data/fcu.toml is resized)
-    assert not r["ok"] and r["resize_factor"] > 1.5
-    assert main(["--fcu"]) == (0 if r["ok"] else 1)
+    assert r["ok"] and r["resize_factor"] == 1.0
+    assert main(["--fcu"]) == 0
+
+
+def test_fcu_authority_fails_on_a_small_valve(engine, shipped, monkeypatch):
+    # the verdict can fail: the valve sized before the recalibration (0.10 kg/s) lacks
+    # the 10 % above the acceleration schedule at rated
+    import design.protection as protection
+    monkeypatch.setattr(protection, "fcu_max_delivery", lambda fcu_params=None: 0.10)
+    r = fcu_authority(shipped, engine)
+    assert not r["ok"]
+    assert r["resize_factor"] == pytest.approx(1.1 * r["cases"]["isa_accel"]["fuel_flow"] / 0.10,
+                                               rel=1e-9)
 
 
 # ------------------------------------------------------------------ the selection
