@@ -43,6 +43,7 @@ from plants.errors import TurboctlError
 from .analysis import loop_metrics
 from .controllers import Controller
 from .ecu import Ecu, Lvdt
+from .engine_schedules import corrected_speed
 from .errors import DesignError
 from .loops import FeedbackLoop, select_channels
 from .registry import default_spec
@@ -438,8 +439,9 @@ class VaneSchedule:
 
     @staticmethod
     def corrected(speed: float, inlet_temperature: float) -> float:
-        """``N / sqrt(T_1 / 288.15 K)`` [rad/s]."""
-        return speed / math.sqrt(inlet_temperature / STANDARD_TEMPERATURE)
+        """``N / sqrt(T_1 / 288.15 K)`` [rad/s]
+        (:func:`design.engine_schedules.corrected_speed`)."""
+        return float(corrected_speed(speed, inlet_temperature))
 
     def __call__(self, corrected_speed: float, warn: bool = True) -> tuple[float, bool]:
         """Angle [rad] at a corrected speed and whether it was clamped."""

@@ -158,6 +158,7 @@ def design_schedules(engine=None, *, hpc_margin: float = HPC_SURGE_MARGIN_MIN,
         p3 = float(op.output("p3"))
         steady = float(op.input("fuel_flow")) / p3
         best, which, at = math.inf, "floor", None
+        past_tit_limit = False
         # a surge margin the steady line already lacks cannot be kept by any excess fuel:
         # there the target is the steady line's own margin less the allowance (the
         # transient may go that much below it; the transient studies check the same)
@@ -167,8 +168,8 @@ def design_schedules(engine=None, *, hpc_margin: float = HPC_SURGE_MARGIN_MIN,
                 value = now - surge_allowance
             room = now - value if key != "tit" else value - now
             if room <= 0:
-                if key == "tit":  # the steady line is past the TIT limit: no excess fuel
-                    best, which = 0.0, "floor"
+                # the steady line past the TIT limit: no excess fuel beyond the floor
+                past_tit_limit = past_tit_limit or key == "tit"
                 continue
             try:
                 pt = _frozen_rotor(engine, op, out, value, vanes)
@@ -180,7 +181,7 @@ def design_schedules(engine=None, *, hpc_margin: float = HPC_SURGE_MARGIN_MIN,
             if ratio < best:
                 best, which, at = ratio, key, pt
         floor = (1.0 + floor_excess) * steady
-        if best < floor:
+        if past_tit_limit or best < floor:
             best, which = floor, "floor"
         if which == "floor":
             at = _ratio_point(engine, op, best, vanes)

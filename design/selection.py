@@ -42,7 +42,7 @@ from plants.engine.corrected import REFERENCE_TEMPERATURE
 
 __all__ = ["min_max_selection", "selection_graph", "sensor_lag_rate", "sensor_lag_update",
            "compensated_sensor", "compensator_update",
-           "SELECTED_LABELS", "STANDARD_TEMPERATURE"]
+           "SELECTED_LABELS", "STANDARD_LOOPS", "STANDARD_TEMPERATURE"]
 
 STANDARD_TEMPERATURE = REFERENCE_TEMPERATURE
 
@@ -171,7 +171,11 @@ def min_max_selection(gains, ref, meas, limits, q, *, bias, fuel_min, fuel_max,
     return w_out, index, rates
 
 
-#: the ``selected`` output's values for the standard loops (design.engine_outer_loop)
+#: the standard loops of design.engine_outer_loop, in the selection's order
+STANDARD_LOOPS = ("governor", "tit_limiter", "hp_speed_limiter", "pt_speed_limiter",
+                  "hp_speed_minimum")
+#: the ``selected`` output's values for the standard loops (:data:`STANDARD_LOOPS`), then
+#: the acceleration and deceleration schedules
 SELECTED_LABELS = ("governor", "TIT limiter", "HP-speed limiter", "PT-speed limiter",
                    "HP-speed minimum (idle governor)",
                    "acceleration schedule", "deceleration schedule")

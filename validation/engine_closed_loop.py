@@ -38,10 +38,10 @@ import numpy as np
 
 import plants
 from design import default_spec, default_vane_schedules, engine_outer_loop, fuel_actuator
+from design.engine_schedules import corrected_speed
 from design.errors import DesignError
-from design.governor import STANDARD_TEMPERATURE
 from design.protection import SURGE_ALLOWANCE
-from design.selection import SELECTED_LABELS
+from design.selection import SELECTED_LABELS, STANDARD_LOOPS
 from linearize import trim
 from plants.compose import connect
 from plants.model import ModelBuilder, Plant, Signal
@@ -274,12 +274,11 @@ def closed_loop_engine(engine: Plant | None = None, outer: dict | None = None, *
                           f"connected")
     vs = None
     if schedules:
-        vs = default_vane_schedules(float(y_nom[engine.output_index("hp_speed")]
-                                          / math.sqrt(y_nom[engine.output_index("T1")]
-                                                      / STANDARD_TEMPERATURE)))
+        vs = default_vane_schedules(float(corrected_speed(
+            y_nom[engine.output_index("hp_speed")], y_nom[engine.output_index("T1")])))
     base = {k: float(u_nom[engine.input_index(f"{k}_angle")]) for k in ("igv", "pts")}
     parts = {"engine": engine, "fcu": _fuel_lag(act),
-             "vanes": _vane_loops(vs, base, vane_bw, STANDARD_TEMPERATURE),
+             "vanes": _vane_loops(vs, base, vane_bw),
              "governor": _selection_plant(sel)}
     connections = {"engine.fuel_flow": "fcu.fuel_flow", "fcu.fuel_demand": "governor.fuel_demand",
                    "engine.igv_angle": "vanes.igv_angle", "engine.pts_angle": "vanes.pts_angle",
@@ -369,11 +368,8 @@ def _index_of(cl, label: str) -> int:
     (:data:`design.selection.SELECTED_LABELS`): loops in the selection's order, then the
     acceleration and deceleration schedules."""
     names = list(cl.outer["selection"].names)
-    by_name = {"governor": "governor", "tit_limiter": "TIT limiter",
-               "hp_speed_limiter": "HP-speed limiter", "pt_speed_limiter": "PT-speed limiter",
-               "hp_speed_minimum": "HP-speed minimum (idle governor)"}
-    labels = [by_name.get(n, n) for n in names] + ["acceleration schedule",
-                                                   "deceleration schedule"]
+    by_name = dict(zip(STANDARD_LOOPS, SELECTED_LABELS))
+    labels = [by_name.get(n, n) for n in names] + list(SELECTED_LABELS[len(STANDARD_LOOPS):])
     return labels.index(label)
 
 
@@ -389,16 +385,16 @@ def _fuel_lag(act) -> Plant:
     return b.build()
 
 
-def _vane_loops(schedules, base: dict, bandwidth: float, standard_temperature: float) -> Plant:
+def _vane_loops(schedules, base: dict, bandwidth: float) -> Plant:
     """The IGV and PTS position loops: first-order lags at ``bandwidth`` [rad/s] towards
-    the schedule's angle at corrected HP speed ``N / sqrt(T_1 / T_std)`` (or the nominal
+    the schedule's angle at corrected HP speed ``N / sqrt(T_1 / 288.15 K)`` (or the nominal
     angle ``base`` without schedules) plus a trim input."""
     b = ModelBuilder("vane_loops", NoParameters(), "IGV/PTS position loop lags")
     speed = b.input("hp_speed", "rad/s", "HP spool speed", nominal=0.0, scale=4000.0)
     t1 = b.input("T1", "K", "compressor inlet temperature", nominal=288.15, scale=300.0)
     trims = {k: b.input(f"{k}_angle_trim", "rad", f"{k.upper()} angle trim", nominal=0.0,
                         scale=0.1) for k in ("igv", "pts")}
-    corrected = speed / ca.sqrt(t1 / standard_temperature)
+    corrected = corrected_speed(speed, t1)
     for k in ("igv", "pts"):
         angle = b.state(f"{k}_angle", "rad", f"{k.upper()} angle", scale=0.1)
         cmd = (schedules[k].casadi(corrected) if schedules else base[k]) + trims[k]
@@ -1112,7 +1108,6 @@ def protection_transients(cl: ClosedLoopEngine | None = None, *, duration: float
     below ``pt_peak_limit`` (default the engine's ``pt_speed_limit``, 110 %); the PT
     speed back within 1 % of its reference at the end of the dump.
     """
-    from design.engine_schedules import corrected_speed
     cl = cl or closed_loop_engine()
     eng = cl.engine
     sched = cl.outer["selection"].schedules

@@ -51,8 +51,8 @@ import plants
 from design import default_vane_schedules, engine_outer_loop
 from design.artifacts import default_artifact
 from design.ecu_law import LimiterSelectionLaw, ScheduledEcuLaw
+from design.engine_schedules import corrected_speed
 from design.errors import DesignError
-from design.governor import STANDARD_TEMPERATURE
 from design.protection import ACCEL_TIT_LIMIT, SURGE_ALLOWANCE
 from design.registry import loop_definition
 from linearize import trim
@@ -364,7 +364,7 @@ class CoupledEngineEcu:
                    "load_demand": throttle.load_demand, **day.inputs(),
                    "igv_angle": ang["igv"], "pts_angle": ang["pts"]}
             op = trim(e, fix=fix, free=["fuel_flow"], initial=op)
-            corr = op.output("hp_speed") / math.sqrt(op.output("T1") / STANDARD_TEMPERATURE)
+            corr = float(corrected_speed(op.output("hp_speed"), op.output("T1")))
             new = {k: self.schedules[k](corr, warn=False)[0] for k in ang}
             change = max(abs(new[k] - ang[k]) for k in ang)
             ang = new
@@ -554,8 +554,8 @@ def coupled_engine_ecu() -> CoupledEngineEcu:
     if held.state_names != expected or held.input_names != plant.input_names:
         raise AssertionError("coupled ECU loop: the connection's signals moved")
     y0 = engine.output(engine.nominal_state())
-    vs = default_vane_schedules(float(y0[engine.output_index("hp_speed")] / math.sqrt(
-        y0[engine.output_index("T1")] / STANDARD_TEMPERATURE)))
+    vs = default_vane_schedules(float(corrected_speed(y0[engine.output_index("hp_speed")],
+                                                      y0[engine.output_index("T1")])))
     metering = metering_characteristic(plant.parts["fcu"])
     model = CoupledEngineEcu(plant, held, engine, outer, sel_law, laws, loops, vs, metering)
     _CACHE["model"] = model
@@ -612,7 +612,7 @@ def _sampled_run(model: CoupledEngineEcu, n: int, rtol: float = 1e-6, atol: floa
     flow, pos = model.metering
     table = ca.interpolant("fcu_metering_inverse", "linear", [flow.tolist()], pos.tolist())
     refs = {"fcu": table(ca.fmin(ca.fmax(demand, float(flow[0])), float(flow[-1])))}
-    corrected = engine_y["hp_speed"] / ca.sqrt(engine_y["T1"] / STANDARD_TEMPERATURE)
+    corrected = corrected_speed(engine_y["hp_speed"], engine_y["T1"])
     for k in LOOPS[1:]:
         prm = getattr(p.params, k)
         angle = model.schedules[k].casadi(corrected)
