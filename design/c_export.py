@@ -1,0 +1,832 @@
+"""The ECU laws as portable C99: one ``.c`` and one ``.h`` a loop, generated from the
+single-source discrete laws of :mod:`design.ecu_law`.
+
+What is generated (``export_loop``, ``turboctl export --loop``):
+
+- ``turboctl_<loop>.h`` / ``turboctl_<loop>.c``: the law of one sample at the ECU rate,
+  ``<loop>_init(state*)`` and ``<loop>_step(state*, const measurements*, setpoint)``.
+  No dynamic memory, no globals but ``static const`` tables, no state outside the
+  struct the caller owns; ``double`` by default, ``float`` with ``-DTURBOCTL_FLOAT``
+  (the typedef ``turboctl_real``); only ``<math.h>``'s ``sqrt`` (the governor's
+  corrected speed).
+- ``README.md``: signals, units, sample time, how to call it; ``vectors.csv``: a
+  recorded input sequence and the Python law's outputs (back-to-back test vectors);
+  ``export.json``: what was exported, the files (the folder's marker), the design.
+
+The position loops (``igv``, ``pts``, ``fcu``) are :class:`~design.ecu_law.ScheduledEcuLaw`
+of the shipped schedule artifact with the nominal design artifact's bias held (the
+incremental form the coupled ECU runs, ``validation.engine_transients``), or
+:class:`~design.ecu_law.EcuLaw` of a design artifact: every coefficient of the discrete
+law (remainder ``A, B, C, D``, integral step ``r0 T``, Tustin term ``c_q``, bias,
+tracking ``T/T_t``) tabulated at the grid points and interpolated multilinearly in the
+clamped scheduling inputs, as the CasADi ``linear`` interpolant does. The governor is
+:class:`~design.ecu_law.LimiterSelectionLaw` (:func:`design.selection.selection_graph`):
+sensors, compensator, acceleration/deceleration ``Wf/P3`` tables, min/max selection and
+tracking, written out statement by statement in the same order.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .ecu_law import EcuLaw, LimiterSelectionLaw, ScheduledEcuLaw
+from .errors import DesignError
+from .selection import SELECTED_LABELS, STANDARD_TEMPERATURE
+
+__all__ = ["EXPORT_FORMAT", "LOOPS", "CFLAGS", "position_law", "governor_law",
+           "selection_to_dict", "selection_from_dict", "generate", "test_vectors",
+           "law_outputs", "export_files", "c_identifier"]
+
+#: the format tag of ``export.json`` (the marker of a folder turboctl exported into)
+EXPORT_FORMAT = "turboctl-export/1"
+#: the loops that export as C
+LOOPS = ("igv", "pts", "fcu", "governor")
+#: the flags the generated code is verified with (tests, bench)
+CFLAGS = ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2")
+
+
+def c_identifier(name: str) -> str:
+    """A signal name as a C identifier (``T1`` stays, ``a-b`` -> ``a_b``)."""
+    out = "".join(ch if ch.isalnum() or ch == "_" else "_" for ch in name)
+    return out if out and not out[0].isdigit() else f"_{out}"
+
+
+def _lit(value: float) -> str:
+    """A double as a C literal that reads back to the same bits (``repr`` is the shortest
+    round-tripping decimal; C compilers round decimal literals correctly)."""
+    v = float(value)
+    if not math.isfinite(v):
+        raise DesignError(f"C export: a non-finite coefficient {v!r}")
+    text = repr(v)
+    if "e" not in text and "." not in text:
+        text += ".0"
+    return text
+
+
+def _r(value: float) -> str:
+    """A constant in an expression, in the build's precision."""
+    return f"TC_R({_lit(value)})"
+
+
+# ---------------------------------------------------------------- the laws to export
+@dataclass
+class PositionLaw:
+    """What the C of a position loop is generated from (see :func:`position_law`)."""
+
+    loop: str
+    law: object                     # EcuLaw or ScheduledEcuLaw
+    source: str
+    variables: list = field(default_factory=list)   # (name, unit, description)
+    measurement: str = "lvdt_signal"
+    reference: str = "position_reference"
+    reference_unit: str = "m"
+
+
+def position_law(loop: str, design_file=None) -> PositionLaw:
+    """The discrete law of a position loop to export.
+
+    Default: the shipped schedule artifact (``design/data/<loop>-full.schedule.json``)
+    with the bias of the shipped design artifact held (:class:`ScheduledEcuLaw`
+    ``fixed_bias``, as the coupled ECU runs it). ``design_file``: a design artifact
+    (``turboctl design --json``: the unscheduled :class:`EcuLaw`) or a schedule artifact
+    (``turboctl schedule --json``: its ECU and sensor must be the shipped design's).
+    """
+    from .artifacts import default_artifact, load_artifact
+    from .registry import loop_definition
+    from .tuning import Design
+
+    if loop not in LOOPS or loop == "governor":
+        raise DesignError(f"C export: unknown position loop {loop!r}; known: igv, pts, fcu")
+    nominal = default_artifact(loop, "design", "full")
+    if design_file is None:
+        gs = default_artifact(loop, "schedule", "full")
+        source = f"design/data/{loop}-full.schedule.json (bias: {loop}-full.design.json)"
+    else:
+        art = load_artifact(design_file, loop=loop)
+        source = str(design_file)
+        if isinstance(art, Design):
+            law = EcuLaw.for_loop(art.loop, art.controller)
+            return _position(loop, law, source, art.loop, [])
+        gs = art
+    if gs is None or nominal is None:
+        raise DesignError(f"C export: no shipped design/schedule artifact for loop {loop!r}")
+    base = nominal.loop
+    lv = gs.lvdt or {}
+    if lv and not (math.isclose(float(lv.get("gain", base.sensor.gain)), base.sensor.gain)
+                   and math.isclose(float(lv.get("null", base.sensor.null_position)),
+                                    base.sensor.null_position)):
+        raise DesignError(f"C export: the schedule's LVDT (gain {lv.get('gain')}, null "
+                          f"{lv.get('null')}) is not the design's ({base.sensor.gain}, "
+                          f"{base.sensor.null_position})")
+    law = ScheduledEcuLaw(gs, base, fixed_bias=base.bias)
+    definition = loop_definition(loop)
+    variables = []
+    for name in law.variables:
+        var = definition.variable(name)
+        variables.append((name, var.unit, var.description))
+    return _position(loop, law, source, base, variables)
+
+
+def _position(loop, law, source, base, variables) -> PositionLaw:
+    return PositionLaw(loop, law, source, variables, measurement=base.measurement,
+                       reference=base.reference, reference_unit=base.output_unit)
+
+
+@dataclass
+class GovernorLaw:
+    """What the C of the governor is generated from (see :func:`governor_law`)."""
+
+    law: LimiterSelectionLaw
+    source: str
+    limits: dict                    # limiter name -> default limit (its unit)
+
+
+def governor_law(selection, limits: dict, sample_time: float, method: str = "tustin",
+                 source: str = "design.engine_outer_loop") -> GovernorLaw:
+    """The governor/limiter selection law to export: ``selection`` a
+    :class:`design.governor.LimiterSelection`, ``limits`` its limiters' default limits
+    (the ``limits`` of :func:`design.engine_outer_loop`)."""
+    missing = [n for n in selection.names[1:] if n not in limits]
+    if missing:
+        raise DesignError(f"C export: no default limit for {', '.join(missing)}")
+    law = LimiterSelectionLaw(selection, sample_time, method=method)
+    return GovernorLaw(law, source, {n: float(limits[n]) for n in selection.names[1:]})
+
+
+def selection_to_dict(g: GovernorLaw) -> dict:
+    """The governor law as JSON data (``governor.selection.json`` of an export; read back
+    by :func:`selection_from_dict`, ``--design FILE``): exact numbers."""
+    sel = g.law.selection
+    s = sel.schedules
+    return {"artifact": "governor-selection", "format": EXPORT_FORMAT,
+            "sample_time_s": g.law.sample_time, "discretization": g.law.method,
+            "loops": {n: list(sel.loops[n]) for n in sel.names},
+            "signals": dict(sel.loop_signals), "fuel_limits_kg_s": list(sel.fuel_limits),
+            "bias_kg_s": sel.bias, "tracking_time_s": sel.tracking_time,
+            "sensors_s": dict(sel.sensors), "compensation_s": dict(sel.compensation),
+            "limits": dict(g.limits),
+            "schedules": None if s is None else {
+                "accel_speed": [float(v) for v in s.accel_speed],
+                "accel_ratio": [float(v) for v in s.accel_ratio],
+                "decel_speed": [float(v) for v in s.decel_speed],
+                "decel_ratio": [float(v) for v in s.decel_ratio]},
+            "source": g.source}
+
+
+def selection_from_dict(d: dict, source: str = "governor selection") -> GovernorLaw:
+    """The inverse of :func:`selection_to_dict`."""
+    from .engine_schedules import EngineSchedules
+    from .governor import LimiterSelection
+
+    if not isinstance(d, dict) or d.get("artifact") != "governor-selection":
+        raise DesignError(f"{source}: not a governor selection (written by 'turboctl "
+                          f"export --loop governor' as governor.selection.json)")
+    try:
+        s = d["schedules"]
+        schedules = None if s is None else EngineSchedules(
+            tuple(s["accel_speed"]), tuple(s["accel_ratio"]), tuple(s["decel_speed"]),
+            tuple(s["decel_ratio"]))
+        sel = LimiterSelection({n: tuple(v) for n, v in d["loops"].items()},
+                               fuel_min=d["fuel_limits_kg_s"][0],
+                               fuel_max=d["fuel_limits_kg_s"][1], bias=d["bias_kg_s"],
+                               tracking_time=d["tracking_time_s"], signals=d["signals"],
+                               schedules=schedules, sensors=d["sensors_s"],
+                               compensation=d["compensation_s"])
+        return governor_law(sel, d["limits"], d["sample_time_s"], d["discretization"],
+                            source)
+    except (KeyError, TypeError, IndexError) as exc:
+        raise DesignError(f"{source}: malformed governor selection ({exc!r})") from None
+
+
+# ---------------------------------------------------------------- C text
+_REAL_TYPEDEF = """\
+#ifndef TURBOCTL_REAL_DEFINED
+#define TURBOCTL_REAL_DEFINED
+/* the arithmetic type: double, or float with -DTURBOCTL_FLOAT */
+#ifdef TURBOCTL_FLOAT
+typedef float turboctl_real;
+#else
+typedef double turboctl_real;
+#endif
+#endif
+"""
+
+_C_PRELUDE = """\
+/* a constant in the build's precision */
+#define TC_R(x) ((turboctl_real)(x))
+#ifdef TURBOCTL_FLOAT
+#define TC_SQRT(x) sqrtf(x)
+#else
+#define TC_SQRT(x) sqrt(x)
+#endif
+#define TC_MIN(a, b) ((a) < (b) ? (a) : (b))
+#define TC_MAX(a, b) ((a) > (b) ? (a) : (b))
+"""
+
+
+def _banner(what: str, source: str) -> str:
+    return (f"/* {what}\n * Generated by turboctl (design.c_export) from {source}.\n"
+            f" * Do not edit: regenerate with 'turboctl export'. C99, no dynamic memory,\n"
+            f" * no globals but static const tables; see README.md. */\n")
+
+
+def _array(name: str, values, per_line: int = 4) -> str:
+    vals = [_lit(v) for v in np.asarray(values, dtype=float).ravel()]
+    lines = []
+    for k in range(0, len(vals), per_line):
+        lines.append("    " + ", ".join(vals[k:k + per_line]))
+    return (f"static const turboctl_real {name}[{len(vals)}] = {{\n" + ",\n".join(lines)
+            + "\n};\n")
+
+
+def _coefficients(law) -> tuple[list[str], np.ndarray]:
+    """The discrete law's coefficients at every grid point (C order of the grid), in the
+    order of ScheduledEcuLaw._build: names and a (points x coefficients) table."""
+    def row(e):
+        n = e.a.shape[0]
+        vals = list(e.a.ravel()) + list(e.b.ravel()) + list(e.c.ravel()) + [e.d[0, 0]]
+        vals += [e.r0 * e.sample_time, e.c_q, e.bias,
+                 e.sample_time / e.tracking_time if e.integrator else 0.0]
+        names = ([f"a{i}{j}" for i in range(n) for j in range(n)] + [f"b{i}" for i in range(n)]
+                 + [f"c{i}" for i in range(n)] + ["d", "rt", "cq", "bias", "kt"])
+        return names, vals
+
+    laws = law.laws.ravel(order="C") if isinstance(law, ScheduledEcuLaw) else [law]
+    names = row(laws[0])[0]
+    table = np.array([row(e)[1] for e in laws], dtype=float)
+    return names, table
+
+
+def _position_c(p: PositionLaw) -> tuple[str, str]:
+    law, L = p.law, p.loop
+    U = L.upper()
+    scheduled = isinstance(law, ScheduledEcuLaw)
+    first = law.laws.flat[0] if scheduled else law
+    n = first.a.shape[0]
+    integ = first.integrator
+    nstates = law.nstates
+    names, table = _coefficients(law)
+    ncoef = len(names)
+    idx = {nm: k for k, nm in enumerate(names)}
+    lo, hi = law.limits
+    fixed = getattr(law, "fixed_bias", None) if scheduled else None
+    mname = c_identifier(p.measurement)
+    # ---- header
+    meas = [f"    turboctl_real {mname};  /* LVDT signal [V] (after the demodulation "
+            f"filter) */"]
+    for name, unit, desc in p.variables:
+        meas.append(f"    turboctl_real {c_identifier(name)};  /* {desc} "
+                    f"[{unit or '-'}] (scheduling) */")
+    h = [_banner(f"ECU law of the {L} loop.", p.source), f"#ifndef TURBOCTL_{U}_H",
+         f"#define TURBOCTL_{U}_H", "", _REAL_TYPEDEF,
+         "#ifdef __cplusplus", 'extern "C" {', "#endif", "",
+         f"/* sample time [s]: call {L}_step once every sample */",
+         f"#define {U}_SAMPLE_TIME {_lit(law.sample_time)}",
+         "/* the command's limits [A] */",
+         f"#define {U}_COMMAND_LOW {_lit(lo)}", f"#define {U}_COMMAND_HIGH {_lit(hi)}",
+         f"#define {U}_NSTATES {nstates}", "",
+         "typedef struct {", *meas, f"}} {L}_measurements;", "",
+         "/* owned by the caller; set by the init functions, advanced by the step */",
+         "typedef struct {",
+         f"    turboctl_real x[{max(nstates, 1)}];  /* controller states"
+         + (" (the last: the integral)" if integ else "") + " */",
+         "    int clamped;  /* 1 when a scheduling input was outside its grid (clamped) */",
+         f"}} {L}_state;", "",
+         "/* at rest: every state zero (the command is the bias at zero error) */",
+         f"void {L}_init({L}_state *s);"]
+    if integ:
+        h += ["/* at rest with the command `command` [A] at zero error (bumpless start at "
+              "an operating point) */",
+              f"void {L}_init_command({L}_state *s, turboctl_real command, "
+              f"const {L}_measurements *m);"]
+    h += [f"/* one sample: measurements, setpoint {p.reference} [{p.reference_unit}] -> "
+          f"current command [A] */",
+          f"turboctl_real {L}_step({L}_state *s, const {L}_measurements *m, "
+          f"turboctl_real setpoint);", "",
+          "#ifdef __cplusplus", "}", "#endif", f"#endif /* TURBOCTL_{U}_H */", ""]
+    # ---- source
+    c = [_banner(f"ECU law of the {L} loop.", p.source), f'#include "turboctl_{L}.h"', "",
+         _C_PRELUDE]
+    if scheduled:
+        axes = law.axes
+        dims = len(axes)
+        for i, a in enumerate(axes):
+            c.append(f"/* grid of {law.variables[i]} */")
+            c.append(_array(f"axis{i}", a))
+        c.append(f"/* coefficients at each grid point (C order of the grid), each row: "
+                 f"{', '.join(names)} */")
+        c.append(_array("coef", table, per_line=ncoef if ncoef <= 5 else 4))
+        c.append(f"#define NCOEF {ncoef}")
+        c.append("")
+        strides = [int(np.prod([len(a) for a in axes[i + 1:]])) for i in range(dims)]
+        body = [f"static int lookup(const {L}_measurements *m, turboctl_real *k)", "{",
+                f"    turboctl_real t[{dims}];", f"    int j[{dims}];",
+                "    int c, i, clamped = 0;"]
+        for i, a in enumerate(axes):
+            v = f"m->{c_identifier(law.variables[i])}"
+            body += [f"    {{   /* {law.variables[i]}: clamp to the grid, find the cell */",
+                     f"        turboctl_real v = {v};",
+                     f"        if (!(v >= axis{i}[0])) {{ v = axis{i}[0]; clamped = 1; }}",
+                     f"        if (v > axis{i}[{len(a) - 1}]) {{ v = axis{i}[{len(a) - 1}]; "
+                     f"clamped = 1; }}",
+                     f"        j[{i}] = 0;",
+                     f"        while (j[{i}] < {len(a) - 2} && v >= axis{i}[j[{i}] + 1]) "
+                     f"j[{i}]++;",
+                     f"        t[{i}] = (v - axis{i}[j[{i}]]) / (axis{i}[j[{i}] + 1] - "
+                     f"axis{i}[j[{i}]]);", "    }"]
+        body += ["    for (i = 0; i < NCOEF; i++) k[i] = TC_R(0.0);",
+                 f"    for (c = 0; c < {2 ** dims}; c++) {{  /* the cell's corners */",
+                 "        turboctl_real w = TC_R(1.0);", "        int row = 0;"]
+        for i in range(dims):
+            body += [f"        if (c & {1 << i}) {{ w *= t[{i}]; row += (j[{i}] + 1) * "
+                     f"{strides[i]}; }}",
+                     f"        else {{ w *= TC_R(1.0) - t[{i}]; row += j[{i}] * {strides[i]}; }}"]
+        body += ["        for (i = 0; i < NCOEF; i++) k[i] += w * coef[row * NCOEF + i];",
+                 "    }", "    return clamped;", "}", ""]
+        c += body
+    else:
+        c.append(f"/* the law's coefficients: {', '.join(names)} */")
+        c.append(_array("coef", table, per_line=4))
+        c.append(f"#define NCOEF {ncoef}")
+        c.append("")
+        c += [f"static int lookup(const {L}_measurements *m, turboctl_real *k)", "{",
+              "    int i;", "    (void)m;", "    for (i = 0; i < NCOEF; i++) k[i] = coef[i];",
+              "    return 0;", "}", ""]
+    c += [f"void {L}_init({L}_state *s)", "{", "    int i;",
+          f"    for (i = 0; i < {max(nstates, 1)}; i++) s->x[i] = TC_R(0.0);",
+          "    s->clamped = 0;", "}", ""]
+    bias_expr = _r(fixed) if fixed is not None else f"k[{idx['bias']}]"
+    if integ:
+        c += [f"void {L}_init_command({L}_state *s, turboctl_real command, "
+              f"const {L}_measurements *m)", "{", "    turboctl_real k[NCOEF];",
+              f"    {L}_init(s);", "    s->clamped = lookup(m, k);",
+              f"    s->x[{nstates - 1}] = {_r(law.sign)} * (command - {bias_expr});", "}", ""]
+    sign = _r(law.sign)
+    step = [f"turboctl_real {L}_step({L}_state *s, const {L}_measurements *m, "
+            f"turboctl_real setpoint)", "{", "    turboctl_real k[NCOEF];",
+            "    turboctl_real e, v, cmd, bias;"]
+    if n:
+        step.append(f"    turboctl_real xn[{n}];")
+        step.append("    int i, j;")
+    step += ["    s->clamped = lookup(m, k);",
+             f"    bias = {bias_expr};",
+             "    /* error [V]: the setpoint through the LVDT's gain and null, minus the "
+             "measurement */",
+             f"    e = {_r(law.reference_gain)} * (setpoint - {_r(law.reference_null)}) - "
+             f"m->{mname};",
+             f"    v = k[{idx['d']}] * e;"]
+    if n:
+        step += [f"    for (i = 0; i < {n}; i++) v += k[{idx['c0']} + i] * s->x[i];",
+                 f"    for (i = 0; i < {n}; i++) {{",
+                 f"        xn[i] = k[{idx['b0']} + i] * e;",
+                 f"        for (j = 0; j < {n}; j++) xn[i] += k[{idx['a00']} + {n} * i + j] "
+                 f"* s->x[j];", "    }"]
+    if integ:
+        q = f"s->x[{n}]"
+        step += [f"    v = v + {q} + k[{idx['cq']}] * e;"]
+    step += ["    /* the current limits */",
+             f"    cmd = bias + {sign} * v;",
+             f"    if (cmd < {_r(lo)}) cmd = {_r(lo)};",
+             f"    if (cmd > {_r(hi)}) cmd = {_r(hi)};"]
+    if integ:
+        step.append(f"    {{   /* the integral and its anti-windup ({law.anti_windup}) */")
+        step.append(f"        turboctl_real v_sat = {sign} * (cmd - bias);")
+        if law.anti_windup == "back_calculation":
+            step.append(f"        {q} = {q} + k[{idx['rt']}] * e + k[{idx['kt']}] * "
+                        f"(v_sat - v);")
+        elif law.anti_windup == "conditional":
+            step += ["        int pushing = (v > v_sat && e > 0) || (v < v_sat && e < 0);",
+                     f"        if (!pushing) {q} = {q} + k[{idx['rt']}] * e;"]
+        else:
+            step.append(f"        {q} = {q} + k[{idx['rt']}] * e;")
+        step.append("    }")
+    if n:
+        step.append(f"    for (i = 0; i < {n}; i++) s->x[i] = xn[i];")
+    step += ["    return cmd;", "}", ""]
+    c += step
+    return "\n".join(h), "\n".join(c)
+
+
+def _governor_c(g: GovernorLaw) -> tuple[str, str]:
+    law = g.law
+    sel, dt = law.selection, law.sample_time
+    names, sigs = list(sel.names), list(sel.signal_names)
+    nq = len(names)
+    lagged = [s for s in sigs if sel.sensors.get(s)]
+    compensated = [s for s in lagged if sel.compensation.get(s)]
+    units = {"pt_speed": "rad/s", "hp_speed": "rad/s", "tit": "K", "p3": "Pa", "T1": "K"}
+    desc = {"pt_speed": "power-turbine (output) speed", "hp_speed": "HP (gas-generator) speed",
+            "tit": "turbine inlet temperature (thermocouple)",
+            "p3": "compressor delivery pressure P3", "T1": "engine inlet temperature T1"}
+    n_states = law.nstates
+    L, U = "governor", "GOVERNOR"
+    meas = [f"    turboctl_real {c_identifier(s)};  /* {desc.get(s, s)} "
+            f"[{units.get(s, 'SI')}] */" for s in sigs]
+    limit_members = [f"    turboctl_real {c_identifier(n)}_limit;  /* "
+                     f"[{units.get(sel.loop_signals[n], 'SI')}], default {g.limits[n]:.6g} */"
+                     for n in names[1:]]
+    labels = list(SELECTED_LABELS)
+    sel_doc = [f" *   {k}: {n}" for k, n in enumerate(names)] + [
+        f" *   {nq}: acceleration schedule", f" *   {nq + 1}: deceleration schedule"]
+    h = [_banner("ECU law of the engine governor and its limiters (min/max selection).",
+                 g.source),
+         f"#ifndef TURBOCTL_{U}_H", f"#define TURBOCTL_{U}_H", "", _REAL_TYPEDEF,
+         "#ifdef __cplusplus", 'extern "C" {', "#endif", "",
+         f"/* sample time [s]: call {L}_step once every sample */",
+         f"#define {U}_SAMPLE_TIME {_lit(dt)}",
+         "/* the fuel demand's limits [kg/s] */",
+         f"#define {U}_FUEL_MIN {_lit(sel.fuel_limits[0])}",
+         f"#define {U}_FUEL_MAX {_lit(sel.fuel_limits[1])}",
+         f"#define {U}_NSTATES {n_states}", f"#define {U}_NLOOPS {nq}", "",
+         "typedef struct {", *meas, f"}} {L}_measurements;", "",
+         "/* owned by the caller. x: the loops' integrals [kg/s] ("
+         + ", ".join(names) + "), the sensors (" + ", ".join(lagged) + "), the compensators ("
+         + (", ".join(compensated) or "none") + ").",
+         " * The limits are set to the design's by the init functions; the caller may "
+         "change them.",
+         " * selected, after a step:", *sel_doc, " */", "typedef struct {",
+         f"    turboctl_real x[{n_states}];", *limit_members,
+         "    int selected;", "    int primed;  /* 0: the first step starts the sensors at "
+         "its measurements */", f"}} {L}_state;", "",
+         "/* at rest: integrals zero (the demand is the bias), design limits; the sensors "
+         "start at the first step's measurements */",
+         f"void {L}_init({L}_state *s);",
+         "/* at rest at the demand `demand` [kg/s], the sensors at `m` */",
+         f"void {L}_init_at({L}_state *s, const {L}_measurements *m, turboctl_real demand);",
+         "/* one sample: measurements, setpoint pt_speed_reference [rad/s] -> fuel demand "
+         "[kg/s] */",
+         f"turboctl_real {L}_step({L}_state *s, const {L}_measurements *m, "
+         f"turboctl_real setpoint);", "",
+         "#ifdef __cplusplus", "}", "#endif", f"#endif /* TURBOCTL_{U}_H */", ""]
+    del labels
+    c = [_banner("ECU law of the engine governor and its limiters.", g.source),
+         f'#include "turboctl_{L}.h"', "#include <math.h>", "", _C_PRELUDE]
+    s = sel.schedules
+    if s is not None:
+        c.append("/* acceleration / deceleration Wf/P3 [kg/(s Pa)] against corrected HP "
+                 "speed [rad/s]; linear, clamped */")
+        c.append(_array("accel_speed", s.accel_speed))
+        c.append(_array("accel_ratio", s.accel_ratio))
+        c.append(_array("decel_speed", s.decel_speed))
+        c.append(_array("decel_ratio", s.decel_ratio))
+        c += ["static turboctl_real table(const turboctl_real *x, const turboctl_real *y, "
+              "int n, turboctl_real v)", "{", "    int j = 0;",
+              "    turboctl_real t;", "    if (!(v >= x[0])) v = x[0];",
+              "    if (v > x[n - 1]) v = x[n - 1];",
+              "    while (j < n - 2 && v >= x[j + 1]) j++;",
+              "    t = (v - x[j]) / (x[j + 1] - x[j]);",
+              "    return (TC_R(1.0) - t) * y[j] + t * y[j + 1];", "}", ""]
+    # init
+    c += [f"void {L}_init({L}_state *s)", "{", "    int i;",
+          f"    for (i = 0; i < {n_states}; i++) s->x[i] = TC_R(0.0);"]
+    c += [f"    s->{c_identifier(n)}_limit = {_r(g.limits[n])};" for n in names[1:]]
+    c += ["    s->selected = 0;", "    s->primed = 0;", "}", ""]
+    c += [f"void {L}_init_at({L}_state *s, const {L}_measurements *m, turboctl_real demand)",
+          "{", "    int i;", f"    {L}_init(s);",
+          f"    for (i = 0; i < {nq}; i++) s->x[i] = demand - {_r(sel.bias)};"]
+    for k, sig in enumerate(lagged):
+        c.append(f"    s->x[{nq + k}] = m->{c_identifier(sig)};")
+    for k, sig in enumerate(compensated):
+        c.append(f"    s->x[{nq + len(lagged) + k}] = m->{c_identifier(sig)};")
+    c += ["    s->primed = 1;", "}", ""]
+    # step
+    st = [f"turboctl_real {L}_step({L}_state *s, const {L}_measurements *m, "
+          f"turboctl_real setpoint)", "{",
+          f"    turboctl_real e[{nq}], w[{nq}];",
+          "    turboctl_real lowest, chosen, bounded, w_out;", "    int loop, index, held;"]
+    for sig in sigs:
+        st.append(f"    turboctl_real seen_{c_identifier(sig)};")
+    if s is not None:
+        st.append("    turboctl_real n_c, accel, decel;")
+    st += ["    if (!s->primed) {  /* the sensors start at the first measurements */"]
+    st += [f"        s->x[{nq + k}] = m->{c_identifier(sig)};" for k, sig in enumerate(lagged)]
+    st += [f"        s->x[{nq + len(lagged) + k}] = m->{c_identifier(sig)};"
+           for k, sig in enumerate(compensated)]
+    st += ["        s->primed = 1;", "    }"]
+    st.append("    /* the sensors: y_s+ = y_s + (1 - exp(-T/tau)) (y - y_s), exact for a "
+              "held input */")
+    for k, sig in enumerate(lagged):
+        cid = c_identifier(sig)
+        tau = float(sel.sensors[sig])
+        alpha = 1.0 - math.exp(-dt / tau)
+        st.append(f"    {{ turboctl_real ys_{cid} = s->x[{nq + k}];")
+        # compensator needs the sensor before its update
+        comp = sig in compensated
+        st.append(f"      seen_{cid} = ys_{cid} + {_r(alpha)} * (m->{cid} - ys_{cid});  "
+                  f"/* tau {tau:g} s */")
+        st.append(f"      s->x[{nq + k}] = seen_{cid};")
+        if comp:
+            j = compensated.index(sig)
+            tau_c = float(sel.compensation[sig])
+            a, a_c = math.exp(-dt / tau), math.exp(-dt / tau_c)
+            kc = tau / (tau - tau_c) * (a - a_c)
+            r = tau / tau_c
+            vi = nq + len(lagged) + j
+            st += [f"      {{ /* lead-lag (tau s + 1)/(tau_c s + 1), tau_c {tau_c:g} s: "
+                   f"its lag v sampled exactly with the sensor */",
+                   f"        turboctl_real v = m->{cid} + (s->x[{vi}] - m->{cid}) * {_r(a_c)}"
+                   f" + (ys_{cid} - m->{cid}) * {_r(kc)};",
+                   f"        s->x[{vi}] = v;",
+                   f"        seen_{cid} = {_r(r)} * seen_{cid} + {_r(1.0 - r)} * v;", "      }"]
+        st.append("    }")
+    for sig in sigs:
+        if sig not in lagged:
+            st.append(f"    seen_{c_identifier(sig)} = m->{c_identifier(sig)};")
+    if s is not None:
+        tstd = STANDARD_TEMPERATURE
+        st += ["    /* the schedules at the sensed corrected HP speed, times the sensed P3, "
+               "corrected for T1 */",
+               f"    n_c = seen_hp_speed / TC_SQRT(seen_T1 / {_r(tstd)});",
+               f"    accel = table(accel_speed, accel_ratio, {len(s.accel_speed)}, n_c) * "
+               f"seen_p3 * TC_SQRT(seen_T1 / {_r(tstd)});",
+               f"    decel = table(decel_speed, decel_ratio, {len(s.decel_speed)}, n_c) * "
+               f"seen_p3 / TC_SQRT(seen_T1 / {_r(tstd)});"]
+    st.append("    /* each loop's error and fuel demand */")
+    for k, n in enumerate(names):
+        kp, ki, sense = (float(v) for v in sel.loops[n][:3])
+        direct = 0.5 * ki * dt if law.method == "tustin" else 0.0
+        target = "setpoint" if k == 0 else f"s->{c_identifier(n)}_limit"
+        sensed = f"seen_{c_identifier(sel.loop_signals[n])}"
+        st.append(f"    e[{k}] = {_r(sense)} * ({target} - {sensed});  /* {n} */")
+        st.append(f"    w[{k}] = {_r(sel.bias)} + {_r(kp)} * e[{k}] + s->x[{k}] + "
+                  f"{_r(direct)} * e[{k}];")
+    raising = [sel.loop_kind(n) == "max" for n in names]
+    st.append("    /* min selection (the limiters take fuel away), then max (the minimum "
+              "loops add it) */")
+    st.append("    lowest = w[0];")
+    for k in range(1, nq):
+        if not raising[k]:
+            st.append(f"    lowest = TC_MIN(lowest, w[{k}]);")
+    st.append("    chosen = lowest;")
+    for k in range(1, nq):
+        if raising[k]:
+            st.append(f"    chosen = TC_MAX(chosen, w[{k}]);")
+    st.append("    bounded = chosen;")
+    if s is not None:
+        st += ["    bounded = TC_MIN(bounded, accel);", "    bounded = TC_MAX(bounded, decel);"]
+    st += [f"    w_out = TC_MIN(TC_MAX(bounded, {_r(sel.fuel_limits[0])}), "
+           f"{_r(sel.fuel_limits[1])});",
+           "    /* which loop is selected: the last of the lowest, then a winning minimum "
+           "loop */", "    loop = 0;"]
+    eps = _r(1e-12)
+    for k in range(1, nq):
+        if not raising[k]:
+            st.append(f"    if (w[{k}] <= lowest + {eps}) loop = {k};")
+    for k in range(1, nq):
+        if raising[k]:
+            st.append(f"    if (w[{k}] > lowest + {eps} && w[{k}] >= chosen - {eps}) "
+                      f"loop = {k};")
+    st.append("    index = loop;")
+    if s is not None:
+        st += [f"    if (chosen > accel + {eps}) index = {nq};",
+               f"    if (decel > TC_MIN(chosen, accel) + {eps}) index = {nq + 1};",
+               "    /* the acceleration schedule bounds the demand: every integrator "
+               "tracks it */",
+               f"    held = chosen > accel + {eps} && "
+               f"(w_out - accel < {eps} && accel - w_out < {eps});"]
+    else:
+        st.append("    held = 0;")
+    st.append("    /* the integrals: back-calculation of the selected loop, tracking of the "
+              "others */")
+    tt = float(sel.tracking_time)
+    for k, n in enumerate(names):
+        ki = float(sel.loops[n][1])
+        st.append(f"    if (loop == {k} && !held) s->x[{k}] = s->x[{k}] + {_r(dt)} * "
+                  f"({_r(ki)} * e[{k}] + (w_out - w[{k}]) / {_r(tt)});")
+        st.append(f"    else s->x[{k}] = s->x[{k}] + {_r(dt)} * ({_r(ki)} * e[{k}] + "
+                  f"(w_out - {_r(sel.bias)} - s->x[{k}]) / {_r(tt)});")
+    st += ["    s->selected = index;", "    return w_out;", "}", ""]
+    c += st
+    return "\n".join(h), "\n".join(c)
+
+
+def generate(law) -> dict:
+    """``{file name: text}`` of the C library of a :class:`PositionLaw` or
+    :class:`GovernorLaw`."""
+    if isinstance(law, GovernorLaw):
+        h, c = _governor_c(law)
+        name = "governor"
+    else:
+        h, c = _position_c(law)
+        name = law.loop
+    return {f"turboctl_{name}.h": h, f"turboctl_{name}.c": c}
+
+
+# ---------------------------------------------------------------- test vectors
+def input_names(law) -> list[str]:
+    """The columns of a test vector's inputs: the setpoint, the measurements (the
+    struct's order), and for the governor the limits."""
+    if isinstance(law, GovernorLaw):
+        sel = law.law.selection
+        return (["setpoint"] + list(sel.signal_names)
+                + [f"{n}_limit" for n in sel.names[1:]])
+    return ["setpoint", law.measurement] + [v[0] for v in law.variables]
+
+
+def test_vectors(law, samples: int = 2000, seed: int = 15) -> np.ndarray:
+    """A recorded input sequence (``samples x len(input_names)``) that visits the
+    law's branches: steps large enough to saturate, scheduling inputs swept across and
+    beyond their grids; for the governor every limiter, the schedules and the minimum
+    loop in turn. Deterministic (``seed``)."""
+    rng = np.random.default_rng(seed)
+    k = np.arange(samples)
+    if isinstance(law, GovernorLaw):
+        return _governor_inputs(law, samples, rng)
+    el = law.law.laws.flat[0] if isinstance(law.law, ScheduledEcuLaw) else law.law
+    kref, null = el.reference_gain, el.reference_null
+    # setpoints around the null, measurement a lagging first-order "plant" with noise
+    levels = null * np.array([1.0, 1.6, 0.5, 1.2, 1.0, 2.5, 0.2, 1.1])
+    seg = max(samples // len(levels), 1)
+    sp = levels[np.minimum(k // seg, len(levels) - 1)]
+    pos = np.empty(samples)
+    y = null
+    for i in range(samples):
+        y += 0.02 * (sp[i] - y)
+        pos[i] = y
+    meas = kref * (pos - null) + 1e-3 * rng.standard_normal(samples) * abs(kref * null)
+    cols = [sp, meas]
+    if isinstance(law.law, ScheduledEcuLaw):
+        for i, ax in enumerate(law.law.axes):
+            lo, hi = float(ax[0]), float(ax[-1])
+            span = hi - lo
+            phase = 2 * np.pi * (i + 1) * k / samples
+            cols.append(lo + span * (0.5 + 0.65 * np.sin(phase + 0.7 * i)))
+    return np.column_stack(cols)
+
+
+def _governor_inputs(g: GovernorLaw, samples: int, rng) -> np.ndarray:
+    sel = g.law.selection
+    sigs = list(sel.signal_names)
+    s = sel.schedules
+    hp_design = g.limits.get("hp_speed_limiter", 4893.0) * 0.95
+    base = {"pt_speed": g.limits.get("pt_speed_limiter", 2426.9) / 1.03, "tit": 1450.0,
+            "hp_speed": hp_design, "p3": 1.4e6, "T1": 288.15}
+    k = np.arange(samples)
+    seg = max(samples // 8, 1)
+    phase = np.minimum(k // seg, 7)
+    ref = np.full(samples, base["pt_speed"])
+    vals = {n: np.full(samples, base.get(n, 1.0)) for n in sigs}
+    # 0: governing, 1: demand up (accel schedule), 2: TIT over its limit, 3: HP over its
+    # limit, 4: PT overspeed, 5: demand down (decel), 6: HP under idle, 7: hot day sweep
+    ref[phase == 1] *= 1.05
+    vals["tit"][phase == 2] = g.limits.get("tit_limiter", 1650.0) + 30.0
+    vals["hp_speed"][phase == 3] = g.limits.get("hp_speed_limiter", hp_design) + 20.0
+    vals["pt_speed"][phase == 4] = g.limits.get("pt_speed_limiter", 2500.0) + 10.0
+    ref[phase == 5] *= 0.9
+    vals["hp_speed"][phase == 6] = g.limits.get("hp_speed_minimum", 2889.0) - 50.0
+    if s is not None:
+        sweep = phase == 7
+        lo, hi = float(s.accel_speed[0]), float(s.accel_speed[-1])
+        vals["hp_speed"][sweep] = np.linspace(0.95 * lo, 1.05 * hi, int(sweep.sum()))
+        vals["T1"][sweep] = 318.0
+    for n in sigs:
+        vals[n] = vals[n] * (1.0 + 2e-4 * rng.standard_normal(samples))
+    cols = [ref] + [vals[n] for n in sigs] + [np.full(samples, g.limits[n])
+                                               for n in sel.names[1:]]
+    return np.column_stack(cols)
+
+
+def law_outputs(law, inputs) -> tuple[np.ndarray, np.ndarray]:
+    """The Python discrete law over ``inputs`` (:func:`test_vectors` layout), from its
+    initial state (position: at rest; governor: at rest, the sensors at the first
+    sample): the commands and the flags (clamped, or the selected loop)."""
+    inputs = np.asarray(inputs, dtype=float)
+    if isinstance(law, GovernorLaw):
+        sel = law.law.selection
+        order = ["pt_speed_reference"] + list(sel.signal_names) + [
+            f"{n}_limit" for n in sel.names[1:]]
+        assert order == list(sel.input_names)
+        w, idx, _ = law.law.run(inputs)
+        return w, idx.astype(float)
+    ecu = law.law
+    x = ecu.initial_state()
+    cmds, flags = [], []
+    for row in inputs:
+        if isinstance(ecu, ScheduledEcuLaw):
+            x, u, cl = ecu.step(x, row[0], row[1], row[2:])
+        else:
+            x, u = ecu.step(x, row[0], row[1])
+            cl = False
+        cmds.append(u)
+        flags.append(float(cl))
+    return np.asarray(cmds), np.asarray(flags)
+
+
+def vectors_csv(law, inputs, commands, flags) -> str:
+    """The back-to-back vectors as CSV text: one row per sample."""
+    flag = "selected" if isinstance(law, GovernorLaw) else "clamped"
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["sample"] + input_names(law) + ["command", flag])
+    for i, (row, u, f) in enumerate(zip(inputs, commands, flags)):
+        w.writerow([i] + [repr(float(v)) for v in row] + [repr(float(u)), int(f)])
+    return buf.getvalue()
+
+
+# ---------------------------------------------------------------- README
+def readme(law, samples: int) -> str:
+    """The README of an export folder: signals, units, sample time, API, vectors."""
+    if isinstance(law, GovernorLaw):
+        sel = law.law.selection
+        name, dt, source = "governor", law.law.sample_time, law.source
+        rows = [("setpoint", "pt_speed_reference", "rad/s", "PT speed reference")]
+        units = {"pt_speed": "rad/s", "hp_speed": "rad/s", "tit": "K", "p3": "Pa",
+                 "T1": "K"}
+        rows += [(f"m->{c_identifier(s)}", s, units.get(s, "SI"),
+                  "sensed through a lag of "
+                  f"{sel.sensors[s]:g} s" if s in sel.sensors else "raw")
+                 for s in sel.signal_names]
+        rows += [(f"s->{c_identifier(n)}_limit", f"{n} limit",
+                  units.get(sel.loop_signals[n], "SI"), f"default {law.limits[n]:.8g}")
+                 for n in sel.names[1:]]
+        rows.append(("return", "fuel_demand", "kg/s",
+                     f"clamped to [{sel.fuel_limits[0]:g}, {sel.fuel_limits[1]:.6g}]"))
+        rows.append(("s->selected", "selected", "-",
+                     ", ".join(f"{k} {n}" for k, n in enumerate(
+                         sel.names + ["accel schedule", "decel schedule"]))))
+        flag = "selected"
+    else:
+        ecu = law.law
+        el = ecu.laws.flat[0] if isinstance(ecu, ScheduledEcuLaw) else ecu
+        name, dt, source = law.loop, ecu.sample_time, law.source
+        rows = [("setpoint", law.reference, law.reference_unit,
+                 f"error e = {el.reference_gain:g} V/m (setpoint - {el.reference_null:g} m)"
+                 " - LVDT"),
+                (f"m->{c_identifier(law.measurement)}", law.measurement, "V",
+                 "LVDT signal after its demodulation filter")]
+        rows += [(f"m->{c_identifier(v)}", v, u or "-", f"{d} (scheduling; clamped to its "
+                  f"grid [{float(a[0]):.6g}, {float(a[-1]):.6g}])")
+                 for (v, u, d), a in zip(law.variables, getattr(ecu, "axes", []))]
+        rows.append(("return", "current_command", "A",
+                     f"clamped to [{ecu.limits[0]:g}, {ecu.limits[1]:g}]"))
+        rows.append(("s->clamped", "clamped", "-", "1: a scheduling input was clamped"))
+        flag = "clamped"
+    table = "\n".join(f"| `{a}` | {b} | {c} | {d} |" for a, b, c, d in rows)
+    limits_note = (", the limits (set them in the state before each step)"
+                   if flag == "selected" else "")
+    return f"""# turboctl ECU law: `{name}`
+
+Generated by `turboctl export --loop {name}` from {source}.
+The discrete controller exactly as `design.ecu_law` runs it in turboctl (see
+`docs/export.md` of turboctl).
+
+- Sample time: **{dt:g} s** ({1 / dt:g} Hz): call `{name}_step` once every sample,
+  apply its command at the next sample (the ECU's one-sample computation delay is the
+  caller's, as on the ECU).
+- Files: `turboctl_{name}.h`, `turboctl_{name}.c` (C99; no dynamic memory; no globals
+  but `static const` tables; the state is a struct you own).
+- Precision: `double`; `-DTURBOCTL_FLOAT` for `float` (the typedef `turboctl_real`).
+- Build: `gcc -std=c99 -O2 -c turboctl_{name}.c` (link `-lm`).
+
+## Signals
+
+| C | signal | unit | note |
+|---|---|---|---|
+{table}
+
+## Use
+
+```c
+#include "turboctl_{name}.h"
+static {name}_state st;                /* one per controller instance */
+{name}_init(&st);                      /* at start-up */
+/* every {dt:g} s: */
+{name}_measurements m = {{ ... }};     /* this sample's measurements */
+turboctl_real u = {name}_step(&st, &m, setpoint);
+```
+
+## Back-to-back vectors
+
+`vectors.csv`: {samples} samples from `{name}_init`; columns: the sample, the inputs
+(setpoint, the measurements{limits_note}), then the Python law's `command` and
+`{flag}`. A C build must reproduce `command` to 1e-12 relative in double (1e-5 in
+float); turboctl's test `tests/test_export_c.py` does so through ctypes.
+"""
+
+
+# ---------------------------------------------------------------- the folder
+def export_files(law, samples: int = 2000) -> dict:
+    """Every file of an export folder as ``{name: text}`` (the marker ``export.json``
+    included; :func:`validation.files.atomic_folder` writes them)."""
+    files = generate(law)
+    inputs = test_vectors(law, samples)
+    commands, flags = law_outputs(law, inputs)
+    if not np.all(np.isfinite(commands)):
+        raise DesignError("C export: the Python law gave a non-finite command on the "
+                          "test vectors")
+    files["vectors.csv"] = vectors_csv(law, inputs, commands, flags)
+    files["README.md"] = readme(law, samples)
+    name = "governor" if isinstance(law, GovernorLaw) else law.loop
+    if isinstance(law, GovernorLaw):
+        files["governor.selection.json"] = json.dumps(selection_to_dict(law), indent=2) + "\n"
+    marker = {"format": EXPORT_FORMAT, "loop": name, "source": law.source,
+              "sample_time_s": law.law.sample_time,
+              "files": sorted([*files, "export.json"])}
+    files["export.json"] = json.dumps(marker, indent=2) + "\n"
+    return files
