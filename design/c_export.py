@@ -680,6 +680,7 @@ def _governor_inputs(g: GovernorLaw, samples: int, rng) -> np.ndarray:
     vals["pt_speed"][phase == 4] = g.limits.get("pt_speed_limiter", 2500.0) + 10.0
     ref[phase == 5] *= 0.9
     vals["hp_speed"][phase == 6] = g.limits.get("hp_speed_minimum", 2889.0) - 50.0
+    ref[phase == 6] *= 0.93
     if s is not None:
         sweep = phase == 7
         lo, hi = float(s.accel_speed[0]), float(s.accel_speed[-1])
@@ -830,3 +831,172 @@ def export_files(law, samples: int = 2000) -> dict:
               "files": sorted([*files, "export.json"])}
     files["export.json"] = json.dumps(marker, indent=2) + "\n"
     return files
+
+
+# ---------------------------------------------------------------- build and run (ctypes)
+def compiler() -> str | None:
+    """The C compiler the verification uses: ``$CC``, else gcc, else cc (None: none)."""
+    import os
+    import shutil
+
+    cc = os.environ.get("CC")
+    if cc:
+        return shutil.which(cc)
+    return shutil.which("gcc") or shutil.which("cc")
+
+
+def build_library(files: dict, name: str, *, float_build: bool = False,
+                  cflags=CFLAGS):
+    """Compile the exported ``files`` (``{file name: text}``) into a shared library with
+    ``cflags`` (default :data:`CFLAGS`: ``-std=c99 -Wall -Wextra -Werror -pedantic -O2``)
+    plus ``-DTURBOCTL_FLOAT`` when ``float_build``, cached in
+    :func:`plants.compiled.cache_folder` under a key of the sources, flags and compiler
+    version (written under a temporary name and renamed: concurrent runs are safe).
+
+    Returns
+    -------
+    pathlib.Path
+        The library.
+
+    Raises
+    ------
+    DesignError
+        No compiler, or the code does not compile (the compiler's first message).
+    """
+    import hashlib
+    import os
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    from plants.compiled import cache_folder
+
+    cc = compiler()
+    if cc is None:
+        raise DesignError("C export: no C compiler (gcc or cc, or $CC) to verify with")
+    flags = [*cflags, "-fPIC", "-shared"] + (["-DTURBOCTL_FLOAT"] if float_build else [])
+    try:
+        version = subprocess.run([cc, "--version"], capture_output=True, text=True,
+                                 timeout=60).stdout.splitlines()[:1]
+    except (OSError, subprocess.SubprocessError) as exc:
+        raise DesignError(f"C export: the compiler {cc} does not run ({exc})") from None
+    blob = json.dumps([sorted(files.items()), flags, version]).encode()
+    key = hashlib.sha256(blob).hexdigest()[:20]
+    folder = cache_folder() / "c_export"
+    library = folder / f"turboctl_{name}{'_float' if float_build else ''}-{key}.so"
+    if library.exists():
+        return library
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as build:
+        for fname, text in files.items():
+            Path(build, fname).write_text(text, encoding="utf-8")
+        out = Path(build, "lib.so")
+        proc = subprocess.run([cc, *flags, "-o", str(out), f"turboctl_{name}.c", "-lm"],
+                              cwd=build, capture_output=True, text=True, timeout=600)
+        if proc.returncode != 0:
+            first = (proc.stderr.strip().splitlines() or ["(no message)"])[0]
+            raise DesignError(f"C export: {cc} refused turboctl_{name}.c: {first}")
+        os.replace(out, library)
+    return library
+
+
+def _ctypes_structs(law, real):
+    import ctypes
+
+    if isinstance(law, GovernorLaw):
+        sel = law.law.selection
+        meas = [(c_identifier(s), real) for s in sel.signal_names]
+        state = ([("x", real * law.law.nstates)]
+                 + [(f"{c_identifier(n)}_limit", real) for n in sel.names[1:]]
+                 + [("selected", ctypes.c_int), ("primed", ctypes.c_int)])
+    else:
+        meas = [(c_identifier(law.measurement), real)] + [
+            (c_identifier(v[0]), real) for v in law.variables]
+        state = [("x", real * max(law.law.nstates, 1)), ("clamped", ctypes.c_int)]
+
+    class Measurements(ctypes.Structure):
+        _fields_ = meas
+
+    class State(ctypes.Structure):
+        _fields_ = state
+
+    return Measurements, State
+
+
+class CLaw:
+    """An exported law loaded through ctypes: ``step(setpoint, measurements, limits)``
+    one sample at a time, as an ECU calls it (for tests, the closed loop and ``export
+    --verify``)."""
+
+    def __init__(self, law, library, float_build: bool = False):
+        import ctypes
+
+        self.law = law
+        self.name = "governor" if isinstance(law, GovernorLaw) else law.loop
+        self.real = ctypes.c_float if float_build else ctypes.c_double
+        self.lib = ctypes.CDLL(str(library))
+        self.Measurements, self.State = _ctypes_structs(law, self.real)
+        self._step = getattr(self.lib, f"{self.name}_step")
+        self._step.restype = self.real
+        self._step.argtypes = [ctypes.POINTER(self.State), ctypes.POINTER(self.Measurements),
+                               self.real]
+        self.state = self.State()
+        self.meas = self.Measurements()
+        self.fields = [f[0] for f in self.Measurements._fields_]
+        self.init()
+
+    def init(self):
+        getattr(self.lib, f"{self.name}_init")(self._ref(self.state))
+
+    @staticmethod
+    def _ref(obj):
+        import ctypes
+
+        return ctypes.byref(obj)
+
+    def init_command(self, command: float, measurements) -> None:
+        """``<loop>_init_command`` (position loops with an integral)."""
+        for f, v in zip(self.fields, measurements):
+            setattr(self.meas, f, float(v))
+        fn = getattr(self.lib, f"{self.name}_init_command")
+        fn.argtypes = [self._step.argtypes[0], self.real, self._step.argtypes[1]]
+        fn(self._ref(self.state), float(command), self._ref(self.meas))
+
+    def step(self, row) -> tuple[float, int]:
+        """One sample of an input row (:func:`input_names` layout): ``(command, flag)``."""
+        m = len(self.fields)
+        for f, v in zip(self.fields, row[1:1 + m]):
+            setattr(self.meas, f, float(v))
+        if isinstance(self.law, GovernorLaw):
+            for n, v in zip(self.law.law.selection.names[1:], row[1 + m:]):
+                setattr(self.state, f"{c_identifier(n)}_limit", float(v))
+        u = self._step(self._ref(self.state), self._ref(self.meas), float(row[0]))
+        flag = self.state.selected if isinstance(self.law, GovernorLaw) else self.state.clamped
+        return float(u), int(flag)
+
+    def run(self, inputs) -> tuple[np.ndarray, np.ndarray]:
+        """From init, over every row: commands and flags."""
+        self.init()
+        out = [self.step(row) for row in np.asarray(inputs, dtype=float)]
+        return np.array([o[0] for o in out]), np.array([o[1] for o in out], dtype=float)
+
+
+def match_error(c_commands, py_commands, scale: float | None = None) -> float:
+    """The largest difference of the C commands from the Python law's: relative,
+    ``|c - py| / |py|`` (``scale`` None; a command at an exact limit, 0 A, is 0 in both),
+    or ``|c - py| / scale`` (the float build is judged against the command's range: near
+    0 A what counts is a float's absolute resolution, about 6e-8 A on a 1 A range)."""
+    c, p = np.asarray(c_commands, float), np.asarray(py_commands, float)
+    diff = np.abs(c - p)
+    if scale is not None:
+        return float(np.max(diff) / float(scale))
+    return float(np.max(np.where(diff == 0, 0.0, diff / np.maximum(np.abs(p), 1e-300))))
+
+
+def command_range(law) -> float:
+    """The command's range (high - low limit) [A, or kg/s for the governor]."""
+    if isinstance(law, GovernorLaw):
+        lo, hi = law.law.selection.fuel_limits
+    else:
+        lo, hi = law.law.limits
+    return float(hi - lo)
