@@ -606,15 +606,25 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
     return "\n".join(h), "\n".join(c)
 
 
-def generate(law) -> dict:
+_FLOAT_DEFAULT = """\
+/* exported with --float: float unless built with -DTURBOCTL_DOUBLE */
+#if !defined(TURBOCTL_DOUBLE) && !defined(TURBOCTL_FLOAT)
+#define TURBOCTL_FLOAT
+#endif
+"""
+
+
+def generate(law, *, float_default: bool = False) -> dict:
     """``{file name: text}`` of the C library of a :class:`PositionLaw` or
-    :class:`GovernorLaw`."""
+    :class:`GovernorLaw` (``float_default``: see :func:`export_files`)."""
     if isinstance(law, GovernorLaw):
         h, c = _governor_c(law)
         name = "governor"
     else:
         h, c = _position_c(law)
         name = law.loop
+    if float_default:
+        h = h.replace(_REAL_TYPEDEF, _FLOAT_DEFAULT + _REAL_TYPEDEF, 1)
     return {f"turboctl_{name}.h": h, f"turboctl_{name}.c": c}
 
 
@@ -812,10 +822,11 @@ float); turboctl's test `tests/test_export_c.py` does so through ctypes.
 
 
 # ---------------------------------------------------------------- the folder
-def export_files(law, samples: int = 2000) -> dict:
+def export_files(law, samples: int = 2000, *, float_default: bool = False) -> dict:
     """Every file of an export folder as ``{name: text}`` (the marker ``export.json``
-    included; :func:`validation.files.atomic_folder` writes them)."""
-    files = generate(law)
+    included; :func:`validation.files.atomic_folder` writes them). ``float_default``:
+    the header selects ``float`` unless the build defines ``TURBOCTL_DOUBLE``."""
+    files = generate(law, float_default=float_default)
     inputs = test_vectors(law, samples)
     commands, flags = law_outputs(law, inputs)
     if not np.all(np.isfinite(commands)):
@@ -874,7 +885,8 @@ def build_library(files: dict, name: str, *, float_build: bool = False,
     cc = compiler()
     if cc is None:
         raise DesignError("C export: no C compiler (gcc or cc, or $CC) to verify with")
-    flags = [*cflags, "-fPIC", "-shared"] + (["-DTURBOCTL_FLOAT"] if float_build else [])
+    flags = [*cflags, "-fPIC", "-shared",
+             "-DTURBOCTL_FLOAT" if float_build else "-DTURBOCTL_DOUBLE"]
     try:
         version = subprocess.run([cc, "--version"], capture_output=True, text=True,
                                  timeout=60).stdout.splitlines()[:1]
@@ -1000,3 +1012,35 @@ def command_range(law) -> float:
     else:
         lo, hi = law.law.limits
     return float(hi - lo)
+
+
+#: the match required of the C build: relative in double, of the command range in float
+DOUBLE_TOLERANCE, FLOAT_TOLERANCE = 1e-12, 1e-5
+
+
+def verify(law, files: dict, *, float_build: bool = False, inputs=None) -> dict:
+    """Compile ``files`` (:func:`export_files`) with :data:`CFLAGS`, replay the test
+    vectors (or ``inputs``) through ctypes and compare with the Python law.
+
+    Returns
+    -------
+    dict
+        ``error`` (:func:`match_error`: relative in double, of the command range in
+        float), ``measure``, ``tolerance``, ``flag_mismatches`` (samples whose clamped
+        flag or selected loop differ), ``samples``, ``met``.
+    """
+    name = "governor" if isinstance(law, GovernorLaw) else law.loop
+    if inputs is None:
+        inputs = test_vectors(law, len(files["vectors.csv"].splitlines()) - 1)
+    py, flags = law_outputs(law, inputs)
+    clib = CLaw(law, build_library(files, name, float_build=float_build), float_build)
+    cu, cf = clib.run(inputs)
+    if float_build:
+        err, measure, tol = match_error(cu, py, command_range(law)), "error / range", \
+            FLOAT_TOLERANCE
+    else:
+        err, measure, tol = match_error(cu, py), "relative error", DOUBLE_TOLERANCE
+    mismatches = int(np.sum(cf != flags))
+    return {"error": err, "measure": measure, "tolerance": tol,
+            "flag_mismatches": mismatches, "samples": int(len(py)),
+            "met": bool(err <= tol and (float_build or mismatches == 0))}
