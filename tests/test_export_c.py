@@ -1,0 +1,291 @@
+"""The ECU laws exported as C99 (design.c_export, turboctl export --loop): compiled with
+gcc -std=c99 -Wall -Wextra -Werror -pedantic -O2, loaded through ctypes, matched against
+the Python discrete laws of design.ecu_law (the single source) on recorded input
+sequences, at scheduled operating points, and in closed loop on the CasADi plant.
+
+The references are the Python laws themselves (the C must reproduce them, that is the
+claim) and, for the scheduled points, the artifact's gain tables read directly. Compiled
+libraries are cached (design.c_export.build_library under plants.compiled.cache_folder),
+so a second run compiles nothing; a first run compiles 8 libraries, about 0.3 s each.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+
+import numpy as np
+import pytest
+
+from design import c_export as ce
+
+pytestmark = pytest.mark.skipif(ce.compiler() is None, reason="no C compiler")
+
+POSITION = ("igv", "pts", "fcu")
+
+
+@pytest.fixture(scope="module")
+def position_exports():
+    """Each position loop's law and export files (the shipped artifacts)."""
+    out = {}
+    for loop in POSITION:
+        law = ce.position_law(loop)
+        out[loop] = (law, ce.export_files(law, 1500))
+    return out
+
+
+@pytest.fixture(scope="module")
+def governor_export():
+    """The governor as the code designs it (design.engine_outer_loop at rated power,
+    shared per process with the engine studies) and its export files."""
+    from validation.engine_closed_loop import engine_design
+
+    _engine, outer = engine_design()
+    ecu = outer["designs"]["governor"].loop.ecu
+    law = ce.governor_law(outer["selection"], outer["limits"], ecu.sample_time,
+                          ecu.discretization)
+    return law, ce.export_files(law, 4000)
+
+
+def test_flags_are_the_strict_ones():
+    assert ce.CFLAGS == ("-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O2")
+
+
+@pytest.mark.parametrize("loop", POSITION)
+def test_position_loop_matches_the_python_law(position_exports, loop):
+    """Double: every command to 1e-12 relative (measured: bit-identical) and the same
+    clamped flag; float: within 1e-5 of the 1 A range. The vectors saturate at both
+    limits and clamp the scheduling inputs (else they would not test those branches)."""
+    law, files = position_exports[loop]
+    inputs = ce.test_vectors(law, 1500)
+    py, flags = ce.law_outputs(law, inputs)
+    assert np.any(py == 0.0) and np.any(py == 1.0) and 0 < flags.mean() < 1
+    double = ce.verify(law, files, inputs=inputs)
+    assert double["error"] <= 1e-12 and double["flag_mismatches"] == 0
+    single = ce.verify(law, files, inputs=inputs, float_build=True)
+    assert single["error"] <= 1e-5, single
+
+
+@pytest.mark.parametrize("loop", ("igv", "fcu"))
+def test_scheduled_points_against_the_artifact_tables(position_exports, loop):
+    """At grid points, a cell midpoint and outside the grid (clamped), the C law's first
+    command is ``bias + sign (kp + c_q) e`` with ``kp``, ``ki`` read from the schedule
+    artifact's JSON (bilinear between points), independently of the generator's tables."""
+    from design.artifacts import default_artifact_path
+
+    law, files = position_exports[loop]
+    art = json.loads(default_artifact_path(loop, "schedule").read_text())
+    nominal = json.loads(default_artifact_path(loop, "design").read_text())
+    names = art["variables"]
+    axes = [np.asarray(art["axes"][v]) for v in names]
+    kp = np.asarray(art["gains"]["kp"])
+    ki = np.asarray(art["gains"].get("ki", np.zeros_like(kp)))
+    gain, null = art["lvdt"]["gain"], art["lvdt"]["null"]
+    sign, bias, dt = art["sign"], nominal["bias_A"], nominal["ecu"]["sample_time_s"]
+    clib = ce.CLaw(law, ce.build_library(files, loop))
+    points = [(axes[0][0], axes[1][0]), (axes[0][1], axes[1][2]), (axes[0][2], axes[1][1]),
+              (0.5 * (axes[0][0] + axes[0][1]), 0.3 * axes[1][1] + 0.7 * axes[1][2]),
+              (2 * axes[0][-1], -1.0)]
+    from scipy.interpolate import RegularGridInterpolator
+
+    for p in points:
+        clamped = [float(np.clip(v, a[0], a[-1])) for v, a in zip(p, axes)]
+        k_p = RegularGridInterpolator(axes, kp)(clamped)[0]
+        k_i = RegularGridInterpolator(axes, ki)(clamped)[0]
+        setpoint = null * 1.01
+        y = 0.0
+        e = gain * (setpoint - null) - y
+        want = float(np.clip(bias + sign * (k_p + 0.5 * k_i * dt) * e, 0.0, 1.0))
+        clib.init()
+        got, flag = clib.step([setpoint, y, *p])
+        assert got == pytest.approx(want, rel=1e-12)
+        assert flag == (clamped != list(p))
+
+
+#: the governor's design is shared per process with the engine studies of the quick
+#: report's worker (validation.engine_closed_loop.engine_design): grouped onto it
+governor_group = pytest.mark.xdist_group("quick_report")
+
+
+def _body(text: str) -> str:
+    """A generated file without its banner (which names the source)."""
+    return text.split("*/", 1)[1]
+
+
+@governor_group
+def test_governor_matches_the_python_law(governor_export):
+    """The scheduled governor (acceleration/deceleration tables on corrected HP speed,
+    TIT/HP/PT limiters, the idle minimum loop, sensor lags and the TIT compensator):
+    every selection branch visited; double within 1e-12 relative (measured 1.6e-14),
+    float within 1e-5 of the fuel range; the selected loop identical in double."""
+    law, files = governor_export
+    inputs = ce.test_vectors(law, 4000)
+    _, selected = ce.law_outputs(law, inputs)
+    assert set(selected.astype(int)) == set(range(len(law.law.selection.names) + 2))
+    double = ce.verify(law, files, inputs=inputs)
+    assert double["error"] <= 1e-12 and double["flag_mismatches"] == 0, double
+    single = ce.verify(law, files, inputs=inputs, float_build=True)
+    assert single["error"] <= 1e-5, single
+
+
+@governor_group
+def test_governor_selection_round_trips(governor_export):
+    """governor.selection.json (what --design reads back) rebuilds the same C."""
+    law, files = governor_export
+    back = ce.selection_from_dict(json.loads(files["governor.selection.json"]))
+    for name, text in ce.generate(back).items():
+        assert _body(text) == _body(files[name])
+
+
+def _c_sampled_loop(plant, clib, law, loop, duration, reference, op):
+    """The sampled loop of validation.closed_loop.simulate_sampled_loop with the C law
+    in place of the CasADi one: the same plant + LVDT filter, integrator, one-sample
+    delay and scheduling signals, stepped one ECU sample at a time in Python."""
+    import casadi as ca
+
+    from plants.compose import connect
+    from plants.integration import scaled_integrator, scaled_ode
+    from validation.closed_loop import _scheduling_signals, lvdt_filter
+
+    dt = loop.ecu.sample_time
+    n = int(round(duration / dt))
+    held = connect({"plant": plant, "lvdt": lvdt_filter(loop.sensor.filter_cutoff)},
+                   {"lvdt.signal": f"plant.{loop.measurement}"},
+                   prefixes={"plant": "", "lvdt": "lvdt_"}, outputs=["lvdt.filtered"],
+                   name=f"{plant.name}_with_lvdt")
+    scale = plant.state_scales()
+    z, ode = scaled_ode(held.x, ca.substitute(held.f, held.p, ca.DM(held.parameter_vector)),
+                        held.state_scales())
+    integ = scaled_integrator("ecu_interval", z, ode, p=held.u, grid=dt, rtol=1e-6,
+                              atol=1e-8, max_steps=100000)
+    x_phys = z[:plant.nstates] * ca.DM(scale)
+    sched = ca.Function("sched", [z, held.u], [ca.vertcat(*_scheduling_signals(
+        plant, loop, law.law.variables, x_phys, held.u))])
+    base = np.asarray(op.inputs, float)
+    ia, im = plant.input_index(loop.actuator), plant.output_index(loop.measurement)
+    xp0 = plant.state_vector(op)
+    y0 = float(plant.output(xp0, base)[im])
+    zk = np.concatenate([xp0 / scale, [y0]])
+    i0 = float(base[ia])
+    s0 = np.asarray(sched(zk, base)).ravel()
+    clib.init()
+    if law.law.integrator:
+        clib.init_command(i0, [y0, *s0])
+    queue = i0  # the ECU's one-sample delay
+    positions = [float(xp0[plant.state_index(loop.output)])]
+    for _ in range(n):
+        s = np.asarray(sched(zk, base)).ravel()
+        cmd, _flag = clib.step([reference, float(zk[plant.nstates]), *s])
+        u = base.copy()
+        u[ia] = queue
+        queue = cmd
+        zk = np.asarray(integ(x0=zk, p=u)["xf"]).ravel()
+        positions.append(float(zk[plant.state_index(loop.output)] * scale[
+            plant.state_index(loop.output)]))
+    return np.asarray(positions)
+
+
+def test_fcu_closed_loop_c_against_python(position_exports):
+    """On the nonlinear FCU plant at a point between grid points (the coefficients
+    interpolated every sample), a 2 % step: the C law in the loop gives the Python
+    sampled loop's valve positions to 1e-9 relative (the same integrator; the laws'
+    commands are identical, so what differs is only the loop's bookkeeping)."""
+    from design.artifacts import default_artifact
+    from design.plant_loops import operating_point
+    from validation.closed_loop import simulate_sampled_loop
+
+    law, files = position_exports["fcu"]
+    gs = law.law.schedule
+    point = {v: float(0.5 * (a[0] + a[1])) for v, a in zip(gs.variables, gs.axes)}
+    plant, op = operating_point("fcu", point)
+    loop = default_artifact("fcu", "design", "full").loop
+    ref = float(op.state("metering_valve_position")) * 1.02
+    py = simulate_sampled_loop(plant, law.law, loop, 0.04, ref, x0=op)
+    clib = ce.CLaw(law, ce.build_library(files, "fcu"))
+    c = _c_sampled_loop(plant, clib, law, loop, 0.04, ref, op)
+    want = py.outputs["metering_valve_position"]
+    assert abs(want[-1] - want[0]) > 0.5 * abs(ref - want[0])  # it moved
+    np.testing.assert_allclose(c, want, rtol=1e-9, atol=1e-15)
+
+
+# ---------------------------------------------------------------- the command
+def test_cli_export_writes_verifies_and_keeps_the_marker_rule(tmp_path, capsys):
+    from turboctl.cli import main
+    from turboctl.commands import export as cmd
+
+    assert cmd.EXPORT_FORMAT == ce.EXPORT_FORMAT and tuple(cmd.LOOPS) == ce.LOOPS
+    out = tmp_path / "igv_c"
+    assert main(["export", "--loop", "igv", "--out", str(out), "--verify",
+                 "--samples", "300"]) == 0
+    text = capsys.readouterr().out
+    assert "PASS" in text
+    files = {p.name for p in out.iterdir()}
+    assert files == {"turboctl_igv.c", "turboctl_igv.h", "README.md", "vectors.csv",
+                     "export.json"}
+    assert cmd.is_export_folder(out)
+    # a folder turboctl exported into is replaced; with a file added it is refused
+    assert main(["export", "--loop", "igv", "--out", str(out), "--float",
+                 "--samples", "300"]) == 0
+    assert "#define TURBOCTL_FLOAT" in (out / "turboctl_igv.h").read_text()
+    (out / "mine.txt").write_text("keep")
+    capsys.readouterr()
+    assert main(["export", "--loop", "igv", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--out" in err
+    assert (out / "mine.txt").read_text() == "keep"
+
+
+@governor_group
+def test_cli_governor_from_a_selection_file(tmp_path, governor_export, capsys):
+    from turboctl.cli import main
+
+    law, files = governor_export
+    sel = tmp_path / "governor.selection.json"
+    sel.write_text(files["governor.selection.json"])
+    out = tmp_path / "gov"
+    assert main(["export", "--loop", "governor", "--design", str(sel), "--out", str(out),
+                 "--samples", "500", "--verify"]) == 0
+    assert _body((out / "turboctl_governor.c").read_text()) == _body(
+        files["turboctl_governor.c"])
+
+
+@pytest.mark.parametrize("argv, culprit", [
+    (["--loop", "nope", "--out", "x"], "--loop"),
+    (["--loop", "igv"], "--out"),
+    (["--loop", "igv", "--out", "/proc/turboctl_x"], "--out"),
+    (["--loop", "igv", "--out", "x", "--design", "missing.json"], "--design"),
+    (["--plant", "nope", "--fmu", "x.fmu"], "--plant"),
+])
+def test_cli_bad_targets_one_line_exit_2(tmp_path, monkeypatch, capsys, argv, culprit):
+    from turboctl.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    try:
+        code = main(["export", *argv])
+    except SystemExit as exc:  # argparse's own refusals (a choice not offered)
+        code = exc.code
+    assert code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and culprit in err
+    assert not (tmp_path / "x").exists()
+
+
+def test_cli_no_compiler_for_verify(tmp_path, monkeypatch, capsys):
+    from turboctl.cli import main
+
+    monkeypatch.setenv("CC", "turboctl-no-such-compiler")
+    assert main(["export", "--loop", "igv", "--out", str(tmp_path / "o"), "--verify"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "compiler" in err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.skipif(importlib.util.find_spec("plants.fmu") is not None,
+                    reason="the FMU export is present (its own tests cover it)")
+def test_cli_fmu_without_the_fmu_module(tmp_path, capsys):
+    from turboctl.cli import main
+
+    assert main(["export", "--plant", "igv", "--fmu", str(tmp_path / "igv.fmu")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "plants.fmu" in err
+
