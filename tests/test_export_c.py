@@ -185,25 +185,27 @@ def _c_sampled_loop(plant, clib, law, loop, duration, reference, op):
     return np.asarray(positions)
 
 
-def test_fcu_closed_loop_c_against_python(position_exports):
-    """On the nonlinear FCU plant at a point between grid points (the coefficients
-    interpolated every sample), a 2 % step: the C law in the loop gives the Python
-    sampled loop's valve positions to 1e-9 relative (the same integrator; the laws'
-    commands are identical, so what differs is only the loop's bookkeeping)."""
+@pytest.mark.parametrize("loop", POSITION)
+def test_closed_loop_c_against_python(position_exports, loop):
+    """On the nonlinear plant at a point between grid points (the coefficients
+    interpolated every sample), a 2 % step over 40 ms: the C law in the loop gives the
+    Python sampled loop's positions to 1e-9 relative (the same integrator; the laws'
+    commands agree to the last bit, so what may differ is only the loop's bookkeeping;
+    measured: identical)."""
     from design.artifacts import default_artifact
     from design.plant_loops import operating_point
     from validation.closed_loop import simulate_sampled_loop
 
-    law, files = position_exports["fcu"]
+    law, files = position_exports[loop]
     gs = law.law.schedule
     point = {v: float(0.5 * (a[0] + a[1])) for v, a in zip(gs.variables, gs.axes)}
-    plant, op = operating_point("fcu", point)
-    loop = default_artifact("fcu", "design", "full").loop
-    ref = float(op.state("metering_valve_position")) * 1.02
-    py = simulate_sampled_loop(plant, law.law, loop, 0.04, ref, x0=op)
-    clib = ce.CLaw(law, ce.build_library(files, "fcu"))
-    c = _c_sampled_loop(plant, clib, law, loop, 0.04, ref, op)
-    want = py.outputs["metering_valve_position"]
+    plant, op = operating_point(loop, point)
+    nominal = default_artifact(loop, "design", "full").loop
+    ref = float(op.state(nominal.output)) * 1.02
+    py = simulate_sampled_loop(plant, law.law, nominal, 0.04, ref, x0=op)
+    clib = ce.CLaw(law, ce.build_library(files, loop))
+    c = _c_sampled_loop(plant, clib, law, nominal, 0.04, ref, op)
+    want = py.outputs[nominal.output]
     assert abs(want[-1] - want[0]) > 0.5 * abs(ref - want[0])  # it moved
     np.testing.assert_allclose(c, want, rtol=1e-9, atol=1e-15)
 
