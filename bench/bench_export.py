@@ -191,7 +191,9 @@ def governor_closed_loop(law, files: dict, duration: float = 1.5) -> dict:
     pt_ref = np.asarray(ref["pt_speed"][1:])
     wd_ref = np.asarray(ref["fuel_demand"][:-1])
     return {"pt_speed": float(np.max(np.abs(np.asarray(pt) - pt_ref) / np.abs(pt_ref))),
-            "fuel_demand": float(np.max(np.abs(np.asarray(wd) - wd_ref) / np.abs(wd_ref)))}
+            "fuel_demand": float(np.max(np.abs(np.asarray(wd) - wd_ref) / np.abs(wd_ref))),
+            "pt_speed_excursion": float(np.ptp(pt_ref)),
+            "fuel_demand_excursion": float(np.ptp(wd_ref))}
 
 
 # ------------------------------------------------------------------ FMU (hook)
@@ -228,8 +230,10 @@ def main(argv=None) -> int:
         match = ce.verify(law, files)["error"]
         t0 = time.perf_counter()
         if loop == "governor":
-            cl = "skipped" if args.quick else \
-                "{pt_speed:.1e} / {fuel_demand:.1e}".format(**governor_closed_loop(law, files))
+            cl = "skipped" if args.quick else (
+                "{pt_speed:.1e} / {fuel_demand:.1e} (PT speed moved {pt_speed_excursion:.3g}"
+                " rad/s, demand {fuel_demand_excursion:.3g} kg/s)").format(
+                    **governor_closed_loop(law, files))
         else:
             cl = f"{position_closed_loop(loop, law, files):.1e}"
         print(f"{loop:10s} {td:12.3f} {tf:12.3f} {match:16.2e} {cl:>14s}"
