@@ -66,6 +66,18 @@ def test_position_loop_matches_the_python_law(position_exports, loop):
     assert single["error"] <= 1e-5, single
 
 
+def test_design_artifact_exports_the_unscheduled_law():
+    """--design with a design artifact: its EcuLaw (no scheduling inputs) matches too."""
+    from design.artifacts import default_artifact_path
+
+    law = ce.position_law("fcu", default_artifact_path("fcu", "design"))
+    assert not law.variables and law.law.integrator
+    files = ce.export_files(law, 600)
+    assert "pump_speed" not in files["turboctl_fcu.h"]
+    result = ce.verify(law, files)
+    assert result["met"] and result["error"] <= 1e-12
+
+
 @pytest.mark.parametrize("loop", ("igv", "fcu"))
 def test_scheduled_points_against_the_artifact_tables(position_exports, loop):
     """At grid points, a cell midpoint and outside the grid (clamped), the C law's first
