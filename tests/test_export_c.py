@@ -6,7 +6,8 @@ sequences, at scheduled operating points, and in closed loop on the CasADi plant
 The references are the Python laws themselves (the C must reproduce them, that is the
 claim) and, for the scheduled points, the artifact's gain tables read directly. Compiled
 libraries are cached (design.c_export.build_library under plants.compiled.cache_folder),
-so a second run compiles nothing; a first run compiles 8 libraries, about 0.3 s each.
+so a second run compiles nothing; a first run compiles 8 libraries at -O2, 0.1-0.3 s of
+CPU each.
 """
 
 from __future__ import annotations

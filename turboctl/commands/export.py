@@ -141,6 +141,9 @@ def _law(loop: str, design_file):
         return c_export.selection_from_dict(data, str(design_file))
     from validation.engine_closed_loop import engine_design
 
+    print("export: designing the governor and its limiters (design.engine_outer_loop, "
+          "about 15 s; --design governor.selection.json of an export skips it)",
+          file=sys.stderr)
     _engine, outer = engine_design()
     ecu = outer["designs"]["governor"].loop.ecu
     return c_export.governor_law(outer["selection"], outer["limits"], ecu.sample_time,
