@@ -396,7 +396,8 @@ def _position_c(p: PositionLaw) -> tuple[str, str]:
              f"    if (cmd > {_r(hi)}) cmd = {_r(hi)};"]
     if integ:
         step.append(f"    {{   /* the integral and its anti-windup ({law.anti_windup}) */")
-        step.append(f"        turboctl_real v_sat = {sign} * (cmd - bias);")
+        if law.anti_windup != "none":
+            step.append(f"        turboctl_real v_sat = {sign} * (cmd - bias);")
         if law.anti_windup == "back_calculation":
             step.append(f"        {q} = {q} + k[{idx['rt']}] * e + k[{idx['kt']}] * "
                         f"(v_sat - v);")
@@ -906,7 +907,9 @@ def build_library(files: dict, name: str, *, float_build: bool = False,
         proc = subprocess.run([cc, *flags, "-o", str(out), f"turboctl_{name}.c", "-lm"],
                               cwd=build, capture_output=True, text=True, timeout=600)
         if proc.returncode != 0:
-            first = (proc.stderr.strip().splitlines() or ["(no message)"])[0]
+            lines = proc.stderr.strip().splitlines()
+            first = next((ln for ln in lines if "error" in ln), lines[0] if lines
+                         else "(no message)")
             raise DesignError(f"C export: {cc} refused turboctl_{name}.c: {first}")
         os.replace(out, library)
     return library

@@ -304,3 +304,28 @@ def test_cli_fmu_without_the_fmu_module(tmp_path, capsys):
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "plants.fmu" in err
 
+
+
+@pytest.mark.parametrize("structure, gains, anti_windup", [
+    ("pid", {"kp": 0.03, "ki": 12.0, "kd": 2e-4}, "back_calculation"),
+    ("pi_lowpass", {"kp": 0.03, "ki": 12.0, "rolloff": 600.0}, "conditional"),
+    ("pi", {"kp": 0.03, "ki": 12.0}, "none"),
+    ("lead_lag", {"k": 0.04, "zero": 60.0, "pole": 600.0}, "back_calculation"),
+])
+def test_other_structures_and_anti_windup_modes(structure, gains, anti_windup):
+    """The generator is not tied to the shipped P and PI laws: a law with remainder
+    states (PID filter, roll-off, lead-lag) and each anti-windup mode matches too."""
+    from design.controllers import Controller
+    from design.ecu_law import EcuLaw
+
+    law = EcuLaw(Controller(structure, gains, sign=1, bias=0.4), 1e-3, limits=(0.0, 1.0),
+                 bias=0.4, reference_gain=6000.0, reference_null=5e-4,
+                 anti_windup=anti_windup)
+    plaw = ce.PositionLaw("fcu", law, "a test law", [], "lvdt_signal",
+                          "metering_valve_position_reference", "m")
+    files = ce.export_files(plaw, 800)
+    inputs = ce.test_vectors(plaw, 800)
+    py, _ = ce.law_outputs(plaw, inputs)
+    assert np.any(py == 0.0) and np.any(py == 1.0)
+    result = ce.verify(plaw, files, inputs=inputs)
+    assert result["error"] <= 1e-12, result
