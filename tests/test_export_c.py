@@ -329,3 +329,26 @@ def test_other_structures_and_anti_windup_modes(structure, gains, anti_windup):
     assert np.any(py == 0.0) and np.any(py == 1.0)
     result = ce.verify(plaw, files, inputs=inputs)
     assert result["error"] <= 1e-12, result
+
+
+def test_scheduled_law_with_remainder_states():
+    """A scheduled PID (the FCU schedule artifact with a derivative gain added over the
+    grid): the interpolated A, B, C tables of the remainder's state match too."""
+    from design.artifacts import default_artifact, default_artifact_path, schedule_from_dict
+    from design.ecu_law import ScheduledEcuLaw
+
+    d = json.loads(default_artifact_path("fcu", "schedule").read_text())
+    kp = np.asarray(d["gains"]["kp"])
+    d["structure"] = "pid"
+    d["gains"]["kd"] = (2e-4 * (1.0 + 0.3 * np.arange(kp.size).reshape(kp.shape)
+                                / kp.size)).tolist()
+    gs = schedule_from_dict(d)
+    base = default_artifact("fcu", "design").loop
+    slaw = ScheduledEcuLaw(gs, base, fixed_bias=base.bias)
+    assert slaw.laws.flat[0].a.shape[0] == 1
+    plaw = ce.PositionLaw("fcu", slaw, "a test schedule",
+                          [("pump_speed", "rad/s", ""), ("valve_fraction", "", "")],
+                          "lvdt_signal", "metering_valve_position_reference", "m")
+    files = ce.export_files(plaw, 800)
+    result = ce.verify(plaw, files)
+    assert result["error"] <= 1e-12 and result["flag_mismatches"] == 0, result
