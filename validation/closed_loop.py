@@ -154,10 +154,13 @@ def simulate_sampled_loop(plant, controller, loop, duration: float, reference, *
     wc = loop.sensor.filter_cutoff
 
     # between samples: the plant and the continuous LVDT filter connected into one plant,
-    # its inputs (the actuator's the ZOH-held command) held over the interval
+    # its inputs (the actuator's the ZOH-held command) held over the interval; the
+    # outputs the plant's domain bounds are kept (the domain is checked on the plant)
+    bounded = [f"plant.{b.name}" for b in plant.domain if b.name in plant.output_names]
     held = connect({"plant": plant, "lvdt": lvdt_filter(wc)},
                    {"lvdt.signal": f"plant.{loop.measurement}"},
-                   prefixes={"plant": "", "lvdt": "lvdt_"}, outputs=["lvdt.filtered"],
+                   prefixes={"plant": "", "lvdt": "lvdt_"},
+                   outputs=["lvdt.filtered", *dict.fromkeys(bounded)],
                    name=f"{plant.name}_with_lvdt")
     scale = plant.state_scales()
     u = held.u  # the plant's inputs, in its order
