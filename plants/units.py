@@ -201,7 +201,13 @@ def parse_typed_value(text: str | float, si_unit: str, display_unit: str) -> flo
     would silently mean 15 Pa); raises ``ValueError`` saying which unit to give."""
     if isinstance(text, str) and _is_number(text.strip()) and display_unit != si_unit:
         _split_quantity(text)  # a non-finite or overlong number is named as such first
-        raise ValueError(f"give a unit, e.g. '{text.strip()} {display_unit}'")
+        # both readings named: the display unit a person usually types, and the SI
+        # unit the number would be in a file or a script (pt_speed=2356.2 is rad/s)
+        number = text.strip()
+        si = f" or '{number} {si_unit}' (SI)" if si_unit and si_unit != "dimensionless" \
+            else ""
+        raise ValueError(f"give a unit, e.g. '{number} {display_unit}'{si}; a bare "
+                         f"number is ambiguous here")
     return parse_quantity(text.strip() if isinstance(text, str) else text, si_unit)
 
 

@@ -141,6 +141,9 @@ def run(args):
         if name not in plant.input_names:
             raise SignalError(f"--disturbance {name}: not an input of plant "
                               f"{plant.name!r} (inputs: {', '.join(plant.input_names)})")
+        if name == definition.actuator:
+            raise SignalError(f"--disturbance {name}: the ECU drives it in this loop; "
+                              f"step another input (e.g. {definition.disturbance})")
         disturbance = (name, signal_value(plant, name, text))
     step = None
     if args.step:
