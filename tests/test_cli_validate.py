@@ -118,3 +118,18 @@ def test_governor_on_the_engine_follows_its_linear_prediction(capsys):
     assert d["output"] == "pt_speed" and d["size"] == pytest.approx(0.01 * 2356.2, rel=0.01)
     assert nl["rise_time_s"] == pytest.approx(lin["rise_time_s"], rel=0.05)
     assert nl["settling_time_s"] < 4.0          # the governor spec's 2 % settling
+
+
+def test_the_python_recipe_in_docs_validation_runs(tmp_path, monkeypatch):
+    import re
+    from pathlib import Path
+
+    page = Path(__file__).resolve().parent.parent / "docs" / "validation.md"
+    section = page.read_text().split("turboctl validate` (`validation/loop_run.py`)")[1]
+    block = re.search(r"```python\n(.*?)```", section, flags=re.S).group(1)
+    monkeypatch.chdir(tmp_path)
+    scope = {}
+    exec(compile(block, "docs/validation.md", "exec"), scope)
+    r = scope["r"]
+    assert r.case == "disturbance" and r.signal == "pump_speed" and r.linear is None
+    assert r.passed
