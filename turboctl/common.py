@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import csv
 import io
@@ -432,6 +433,27 @@ def check_outputs(args) -> None:
 # ---------------------------------------------------------------- shared by commands
 
 
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """``--help`` with each option's default: ``(default: X)`` appended where argparse
+    holds a default (not None, not a flag's False, not an empty list) and the help text
+    does not already state it; defaults computed later are stated in the help texts."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if ("default" in text or default in (None, False, argparse.SUPPRESS)
+                or default == [] or not action.option_strings):
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+def with_defaults(parser):
+    """Set :class:`DefaultsHelpFormatter` on a command's parser (its ``register``)."""
+    parser.formatter_class = DefaultsHelpFormatter
+    return parser
+
+
+
 def add_plant_arguments(p) -> None:
     """--plant, --params, --set and --allow-out-of-range."""
     p.add_argument("--plant", required=True, help="plant name (igv, pts, fcu, ...)")
@@ -445,7 +467,9 @@ def add_point_arguments(p) -> None:
     the ambient (:func:`add_ambient_arguments`)."""
     add_plant_arguments(p)
     p.add_argument("--at", action="append", metavar="NAME=VALUE",
-                   help="fix a state, input or output (repeatable)")
+                   help="fix a state, input or output (repeatable), or a loop's "
+                   "operating-point word as on design --at (EHSA stroke_fraction=0.5, FCU "
+                   "valve_fraction=60%%); a rated signal also in %% (shaft_power=70%%)")
     p.add_argument("--free", action="append", metavar="NAME",
                    help="input to solve for (default: the best-conditioned choice)")
     p.add_argument("--hold", action="store_true",
@@ -518,6 +542,8 @@ def values(plant, items, option: str, check: bool = True) -> dict[str, float]:
 
     A name given twice with different values (``--fix current=0.3 --fix current=0.4``) is
     a contradiction and refused; twice with the same value is accepted."""
+    from .vocabulary import word_value
+
     out: dict[str, float] = {}
     typed: dict[str, str] = {}
     for item in items or []:
@@ -525,7 +551,13 @@ def values(plant, items, option: str, check: bool = True) -> dict[str, float]:
             if not part.strip():
                 continue
             for k, v in parse_assignments([part], option).items():
-                value = signal_value(plant, k, v, check)
+                # an operating-point word of the loops (stroke_fraction=0.5) names the
+                # signal it fixes, with the same meaning as on design --at
+                word = word_value(plant, k, v, option) if check else None
+                if word is not None:
+                    k, v, value = word[0], f"{k}={v}", plant.check_value(word[0], word[1])
+                else:
+                    value = signal_value(plant, k, v, check)
                 if k in out and out[k] != value:
                     raise SignalError(f"{option} {k} is given twice with different values "
                                       f"({typed[k]!r} and {v!r}); give it once")

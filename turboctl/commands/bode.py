@@ -50,6 +50,9 @@ def register(sub):
                    help="sinestream amplitude (default 1 %% of the input's scale)")
     p.add_argument("--out", metavar="FILE", type=plot_file,
                    help="write a figure (.png, .pdf or .svg)")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

@@ -28,6 +28,9 @@ def register(sub):
     add_data_arguments(p)
     p.add_argument("--json", metavar="FILE", type=output_file,
                    help="write the metrics as JSON")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

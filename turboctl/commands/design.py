@@ -60,6 +60,9 @@ def register(sub):
     p.add_argument("--allow-fail", action="store_true",
                    help="exit 0 even when a spec is missed")
     add_ambient_arguments(p)
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

@@ -50,6 +50,9 @@ def register(sub):
                    help="calibrated TOML file")
     p.add_argument("--json", metavar="FILE", type=output_file,
                    help="write the result as JSON")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

@@ -36,6 +36,9 @@ def register(sub):
     p.add_argument("--output", action="append", metavar="NAME",
                    help="output channel to keep (repeatable; default all)")
     p.add_argument("--json", action="store_true", help="print the model as JSON")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

@@ -48,6 +48,9 @@ def register(sub):
                    help="output channel to keep")
     p.add_argument("--json", metavar="FILE", type=output_file,
                    help="write all models as JSON")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

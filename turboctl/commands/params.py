@@ -20,6 +20,9 @@ def register(sub):
     add_range_option(p)
     p.add_argument("--markdown", action="store_true",
                    help="print the Markdown table used in docs/plants/*.md")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

@@ -41,6 +41,9 @@ def register(sub):
                    help="a design or schedule artifact ('design --json', 'schedule --json') "
                    "validated in its loop's section instead of the shipped default "
                    "(repeatable; a schedule must be over the report's grid)")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

@@ -46,6 +46,9 @@ def register(sub):
                    help="write a figure of the gains over the grid (.png, .pdf or .svg)")
     p.add_argument("--allow-fail", action="store_true",
                    help="exit 0 even when a spec is missed at a grid point")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

@@ -46,6 +46,9 @@ def register(sub):
     p.add_argument("--output", action="append", metavar="NAME",
                    help="output to plot (repeatable; default: the first three)")
     add_range_option(p)
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

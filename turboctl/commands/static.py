@@ -69,6 +69,9 @@ def register(sub):
     p.add_argument("--allow-fail", action="store_true",
                    help="a study: exit 0 even when a check fails")
     add_ambient_arguments(p, all_days=True)
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

@@ -26,7 +26,7 @@ def register(sub):
     p = sub.add_parser(
         "step", help="step response of a linearized plant (optionally with the nonlinear one)",
         description="Step one input of the exact linearization at an operating point (as "
-        "for 'turboctl linearize') by --amplitude (default 1 %% of max(|value|, scale)). "
+        "for 'turboctl linearize') by --amplitude (default 1 % of max(|value|, scale)). "
         "--nonlinear also simulates the nonlinear plant from the same point and prints the "
         "normalised difference per output.")
     add_point_arguments(p)
@@ -38,6 +38,9 @@ def register(sub):
     p.add_argument("--nonlinear", action="store_true", help="overlay the nonlinear response")
     p.add_argument("--out", metavar="FILE", type=plot_file,
                    help="write a figure (.png, .pdf or .svg)")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

@@ -28,7 +28,7 @@ def register(sub):
         "with the sampled ECU running the designed FCU, IGV and PTS position loops and the "
         "governor/limiter selection, from the closed loop's trimmed steady state at the "
         "ambient day: accel (idle -> maximum), decel (maximum -> idle), dump (full load "
-        "dump at maximum), accept (load 50 -> 100 %%). Prints the metrics and the checks; "
+        "dump at maximum), accept (load 50 -> 100 %). Prints the metrics and the checks; "
         "exit 1 when a check fails (0 with --allow-fail). Example: turboctl transient "
         "--manoeuvre dump --day hot --plot dump.png")
     p.add_argument("--manoeuvre", required=True, choices=MANOEUVRES)
@@ -47,6 +47,9 @@ def register(sub):
                    help="write a figure (.png, .pdf or .svg)")
     p.add_argument("--allow-fail", action="store_true",
                    help="exit 0 even when a check fails")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

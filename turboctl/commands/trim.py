@@ -49,6 +49,9 @@ def register(sub):
     add_initial_option(p)
     add_ambient_arguments(p)
     p.add_argument("--json", action="store_true", help="print JSON (SI values)")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

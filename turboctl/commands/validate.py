@@ -3,7 +3,6 @@ nonlinear plant, with the linear prediction beside it (validation.loop_run)."""
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 from design.registry import loop_definitions
@@ -31,7 +30,6 @@ def register(sub):
     p = sub.add_parser(
         "validate", help="run a designed loop on its nonlinear plant (sampled ECU) against "
         "the linear prediction",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
         description="Trim the loop's nonlinear plant at the operating point and run the "
         "designed controller there as the ECU runs it (1 kHz, one-sample delay, ZOH, LVDT "
         "filter, current limits, anti-windup), beside the linear prediction of the same "
@@ -70,6 +68,9 @@ def register(sub):
                    help="print the run as JSON (metrics, checks, responses; SI)")
     p.add_argument("--allow-fail", action="store_true",
                    help="exit 0 even when a spec fails")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 
