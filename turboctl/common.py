@@ -51,6 +51,7 @@ __all__ = [
     "strict_json",
     "write_json",
     "write_csv",
+    "confirm_written",
     "stamp_comment",
     "save_figure",
     "PLOT_FORMATS",
@@ -303,14 +304,27 @@ def dump_json(obj, stamp: bool | dict = True) -> str:
     return json.dumps(data, indent=2, sort_keys=False, allow_nan=False)
 
 
-def write_json(path, obj, option: str = "--json") -> Path:
-    """Write :func:`dump_json` of ``obj`` to ``path`` atomically."""
-    return atomic_write_text(path, dump_json(obj) + "\n", option=option)
+def confirm_written(path, what: str = "") -> None:
+    """The one confirmation of a file written: ``wrote PATH`` on stderr (stdout carries
+    the results, so that ``design --json > file`` stays clean)."""
+    print(f"wrote {path}" + (f" ({what})" if what else ""), file=sys.stderr)
 
 
-def write_csv(path, text: str, option: str = "--csv") -> Path:
-    """Write CSV ``text`` to ``path`` atomically, after the provenance comment line."""
-    return atomic_write_text(path, stamp_comment() + text, option=option)
+def write_json(path, obj, option: str = "--json", confirm: bool = True) -> Path:
+    """Write :func:`dump_json` of ``obj`` to ``path`` atomically (confirmed on stderr)."""
+    out = atomic_write_text(path, dump_json(obj) + "\n", option=option)
+    if confirm:
+        confirm_written(path)
+    return out
+
+
+def write_csv(path, text: str, option: str = "--csv", confirm: bool = True) -> Path:
+    """Write CSV ``text`` to ``path`` atomically, after the provenance comment line
+    (confirmed on stderr)."""
+    out = atomic_write_text(path, stamp_comment() + text, option=option)
+    if confirm:
+        confirm_written(path)
+    return out
 
 
 # --------------------------------------------------------------------------- figures
@@ -327,9 +341,10 @@ def plot_format(path, option: str = "--plot") -> str:
     return PLOT_FORMATS[suffix]
 
 
-def save_figure(fig, path, option: str = "--plot", dpi: int = 110) -> Path:
+def save_figure(fig, path, option: str = "--plot", dpi: int = 110,
+                confirm: bool = True) -> Path:
     """Save a matplotlib figure to ``path`` atomically, in the format its suffix names
-    (:data:`PLOT_FORMATS`), and close it."""
+    (:data:`PLOT_FORMATS`), and close it (confirmed on stderr)."""
     fmt = plot_format(path, option)
     try:
         with atomic_path(path, option=option) as tmp:
@@ -338,6 +353,8 @@ def save_figure(fig, path, option: str = "--plot", dpi: int = 110) -> Path:
         import matplotlib.pyplot as plt
 
         plt.close(fig)
+    if confirm:
+        confirm_written(path)
     return Path(path)
 
 
@@ -778,5 +795,5 @@ def print_fits(result) -> None:
 def save_figures(figures, directory):
     """Save ``(stem, figure)`` pairs as PNG files in ``directory`` (atomically)."""
     for stem, fig in figures:
-        save_figure(fig, Path(directory) / f"{stem}.png")
-    print(f"\n{len(figures)} figure(s) written to {directory}")
+        save_figure(fig, Path(directory) / f"{stem}.png", confirm=False)
+    confirm_written(directory, f"{len(figures)} figure(s)")

@@ -100,7 +100,6 @@ def run(args):
     data = d.to_dict()
     if args.output:
         write_json(args.output, data, "--output")
-        print(f"wrote {args.output}", file=sys.stderr)
     code = 0 if (d.met or args.allow_fail) else 1
     if args.json:
         print(dump_json(data))
@@ -153,7 +152,6 @@ def run_at_ambient(args, point, ambient) -> int:
                                       "temperature_K": ambient.temperature})
     if args.output:
         write_json(args.output, data, "--output")
-        print(f"wrote {args.output}", file=sys.stderr)
     code = 0 if (d.met or args.allow_fail) else 1
     if args.json:
         print(dump_json(data))

@@ -100,7 +100,9 @@ def run(args):
     print_fits(result.before)
     print("\nafter:")
     print_fits(result.after)
-    print(f"\ncalibrated parameters written to {args.out}")
+    from ..common import confirm_written
+
+    confirm_written(args.out, "calibrated parameters")
     if args.json:
         write_json(args.json, marked(result.as_dict(), args))
     if args.plot:

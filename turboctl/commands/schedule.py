@@ -61,10 +61,8 @@ def run(args):
     data = gs.to_dict()
     if args.output:
         write_json(args.output, data, "--output")
-        print(f"wrote {args.output}", file=sys.stderr)
     if args.plot:
         _plot(gs, args.plot)
-        print(f"wrote {args.plot}", file=sys.stderr)
     code = 0 if (gs.all_met or args.allow_fail) else 1
     missed = [p for p in data["points"] if not p["met"]]
     verdict = ("verdict: all specs met at every grid point" if not missed else

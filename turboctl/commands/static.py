@@ -214,5 +214,22 @@ def _print_study(study) -> None:
     print_table([{h: (format_value(r[h], 5) if isinstance(r.get(h), float) else
                       r.get(h, "")) for h in heads} for r in study.table], heads)
     for check in study.checks:
-        print(f"{'pass' if check.passed else 'FAIL'}  {check.name}: {check.value} "
-              f"{check.unit} {check.detail}".rstrip())
+        print(check_line(check))
+
+
+def check_line(check) -> str:
+    """``pass  name: value unit (limit <= L unit) detail``; a check with no value (a
+    yes/no check) shows none, a limit only where it has one."""
+    def num(v):
+        return format_value(float(v), 5) if isinstance(v, (int, float)) and \
+            not isinstance(v, bool) else str(v)
+
+    unit = f" {check.unit}" if check.unit and check.unit != "-" else ""
+    text = f"{'pass' if check.passed else 'FAIL'}  {check.name}"
+    if check.value is not None:
+        text += f": {num(check.value)}{unit}"
+    if check.limit is not None and check.relation:
+        text += f" (limit {check.relation} {num(check.limit)}{unit})"
+    if check.detail:
+        text += f"; {check.detail}"
+    return text

@@ -102,7 +102,6 @@ def run(args):
                                args.manoeuvre, "day": args.day, "passed": passed,
                                "metrics": res["metrics"], "error": res["error"],
                                "checks": [c.as_dict() for c in res["checks"]]})
-        print(f"wrote {args.json}", file=sys.stderr)
     if args.csv and sec.curves:
         curve = sec.curves[0]
         buf = io.StringIO()
@@ -112,7 +111,6 @@ def run(args):
         for k in range(len(curve.x)):
             w.writerow([f"{curve.x[k]:.10g}", *(f"{c[k]:.10g}" for c in cols)])
         write_csv(args.csv, buf.getvalue())
-        print(f"wrote {args.csv}", file=sys.stderr)
     if args.plot:
         import matplotlib
 
@@ -123,5 +121,4 @@ def run(args):
         sec.full_figure(fig)
         fig.tight_layout()
         save_figure(fig, args.plot)
-        print(f"wrote {args.plot}", file=sys.stderr)
     return 0 if (passed or args.allow_fail) else 1

@@ -161,10 +161,8 @@ def run(args):
     code = 0 if (result.passed or args.allow_fail) else 1
     if args.csv:
         write_csv(args.csv, _csv_text(result, definition))
-        print(f"wrote {args.csv}", file=sys.stderr)
     if args.plot:
         save_figure(_figure(result, definition), args.plot)
-        print(f"wrote {args.plot}", file=sys.stderr)
     verdict = _verdict(result)
     if args.json:
         print(dump_json(result.to_dict()))
