@@ -184,8 +184,10 @@ class ModelBuilder:
         root._taken[kind].add(name)
         if not scale > 0:
             raise SignalError(f"{kind} {name!r}: scale must be > 0")
-        return Signal(name, unit, description, display or unit, float(scale), float(nominal),
-                      low, high)
+        from .units import display_unit  # the one display-unit policy
+
+        return Signal(name, unit, description, display_unit(unit, display), float(scale),
+                      float(nominal), low, high)
 
     def state(self, name: str, unit: str, description: str, *, scale: float,
               nominal: float = 0.0, display: str | None = None, low: float | None = None,

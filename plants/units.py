@@ -16,8 +16,25 @@ import pint
 
 from .limits import MAX_GRID_POINTS, MAX_LIST_TEXT, MAX_UNIT_EXPONENT, MAX_VALUE_TEXT
 
-__all__ = ["ureg", "to_si", "from_si", "parse_quantity", "parse_typed_value", "parse_value_list",
-           "parse_count", "check_unit_text", "format_value"]
+__all__ = ["ureg", "DISPLAY_UNITS", "display_unit", "to_si", "from_si", "parse_quantity",
+           "parse_typed_value", "parse_value_list", "parse_count", "check_unit_text",
+           "format_value"]
+
+#: The display-unit policy: the unit a signal is shown in (tables, CSV headers, plots,
+#: the unit hint of a bare number) when its declaration names none, by its SI unit.
+#: One quantity, one display unit: positions in mm, so velocities in mm/s; pressures in
+#: bar; speeds in rpm; angles in deg; volume flows in L/min; powers in kW. A signal may
+#: declare another where its scale asks for it (ambient pressure in kPa, fuel flow in
+#: kg/h); SI units not listed are shown as they are (A, V, N, K, kg/s).
+DISPLAY_UNITS = {"m": "mm", "m/s": "mm/s", "m**2": "mm**2", "Pa": "bar", "rad": "deg",
+                 "rad/s": "rpm", "m**3/s": "L/min", "W": "kW"}
+
+
+def display_unit(si_unit: str, declared: str | None = None) -> str:
+    """The unit a signal of SI unit ``si_unit`` is shown in: ``declared`` if given, else
+    the policy's (:data:`DISPLAY_UNITS`), else the SI unit itself."""
+    return declared or DISPLAY_UNITS.get(si_unit, si_unit)
+
 
 ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
 ureg.define("percent_stroke = 0.01 = pct_stroke")

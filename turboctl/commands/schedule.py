@@ -76,10 +76,25 @@ def run(args):
           f"all specs met: {gs.all_met}; smooth: {gs.smooth} "
           f"(max neighbour change {max(gs.smoothness().values()):.3g}, "
           f"limit {gs.smoothness_limit})")
-    cols = list(gs.variables) + list(gs.gains) + ["pm_deg", "gm_db", "bw_hz", "missed"]
+    # the scheduling variables in their display units (bar, rpm), named in the headers
+    from design.registry import loop_definition
+    from plants.units import from_si
+
+    definition = loop_definition(gs.loop)
+    shown = {}
+    for v in gs.variables:
+        var = definition.variable(v)
+        unit = var.display_unit if var.unit and var.display_unit != var.unit else var.unit
+        shown[v] = (f"{v} [{unit}]" if unit else v, var.unit, unit)
+    cols = [shown[v][0] for v in gs.variables] + list(gs.gains) + ["pm_deg", "gm_db",
+                                                                    "bw_hz", "missed"]
     rows = []
     for pt in data["points"]:
-        row = {v: f"{pt['point'][v]:.4g}" for v in gs.variables}
+        row = {}
+        for v in gs.variables:
+            head, si, unit = shown[v]
+            value = from_si(pt["point"][v], si, unit) if si else pt["point"][v]
+            row[head] = f"{value:.4g}"
         row.update({k: f"{pt['gains'][k]:.4g}" for k in gs.gains})
         m = pt["metrics"]
         row.update(pm_deg=_fmt(m.get("phase_margin_deg")), gm_db=_fmt(m.get("gain_margin_db")),
