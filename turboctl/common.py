@@ -194,14 +194,20 @@ def print_table(rows: list[dict], columns: list[str], out=None) -> None:
         out.write("  ".join(v.ljust(w) for v, w in zip(row, widths)).rstrip() + "\n")
 
 
-def response_csv(plant, response) -> str:
-    """CSV text of a simulation: time, inputs, states, outputs in display units."""
+def response_csv(plant, response, outputs: list[str] | None = None) -> str:
+    """CSV text of a simulation: time, inputs, states, outputs in display units (named in
+    the headers); with ``outputs``, time, the inputs and those outputs only."""
     buf = io.StringIO()
     writer = csv.writer(buf)
     columns = [("time", "s", response.time)]
-    for group, data in ((plant.inputs, response.inputs), (plant.states, response.states),
-                        (plant.outputs, response.outputs)):
+    groups = ((plant.inputs, response.inputs), (plant.states, response.states),
+              (plant.outputs, response.outputs))
+    if outputs is not None:
+        groups = (groups[0], groups[2])
+    for group, data in groups:
         for k, sig in enumerate(group):
+            if outputs is not None and group is plant.outputs and sig.name not in outputs:
+                continue
             columns.append((sig.name, sig.display_unit,
                             [from_si(v, sig.unit, sig.display_unit) for v in data[k]]))
     seen, header, series = set(), [], []

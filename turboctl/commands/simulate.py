@@ -31,7 +31,8 @@ def register(sub):
     p = sub.add_parser("simulate", help="simulate a plant open loop",
                        description="Simulate a plant from its nominal initial state with "
                        "the given inputs held from t = 0 (a step from nominal). Prints "
-                       "the final value of every output.")
+                       "the final value of every output (of the --output ones when given), "
+                       "in display units.")
     p.add_argument("--plant", required=True, help="plant name (igv, pts, fcu, ...)")
     p.add_argument("--input", action="append", metavar="NAME=VALUE",
                    help="input value from t=0, e.g. current=0.1 or 'supply_pressure=15 bar'")
@@ -40,11 +41,14 @@ def register(sub):
     p.add_argument("--params", metavar="FILE", help="TOML file of parameter overrides")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter")
     p.add_argument("--csv", metavar="FILE", type=output_file,
-                   help="write every signal over time to CSV")
+                   help="write the run over time to CSV, display units in the headers: "
+                   "time, inputs, states and outputs, or with --output time, inputs and "
+                   "those outputs")
     p.add_argument("--plot", metavar="FILE", type=plot_file,
                    help="write a figure of the chosen outputs (.png, .pdf or .svg)")
     p.add_argument("--output", action="append", metavar="NAME",
-                   help="output to plot (repeatable; default: the first three)")
+                   help="output to print, write and plot (repeatable; default: every "
+                   "output printed and written, the first three plotted)")
     add_range_option(p)
     from ..common import with_defaults
 
@@ -69,11 +73,13 @@ def run(args):
     response = plant.simulate(t, inputs=inputs)
     if args.csv:
         marks = "".join(f"# out_of_range: {m}\n" for m in out_of_range(args))
-        write_csv(args.csv, marks + response_csv(plant, response))
+        write_csv(args.csv, marks + response_csv(plant, response, args.output))
     if args.plot:
         _plot(plant, response, names, args.plot)
     rows = []
     for k, sig in enumerate(plant.outputs):
+        if args.output and sig.name not in args.output:
+            continue
         rows.append({"output": sig.name,
                      "final": format_value(from_si(response.outputs[k, -1], sig.unit,
                                                    sig.display_unit)),
