@@ -15,7 +15,9 @@ repeated, with LVDT and pressure-transducer noise. The walk-through then
 4. redesigns the IGV position loop (``design``) on the calibrated plant at 15 bar and
    checks the nominal design on it.
 
-Run: ``python examples/rig_calibration.py [--out DIR] [--short]``.
+Run: ``python examples/rig_calibration.py [--out DIR] [--short]``; it writes into
+``rig_calibration_output/`` (or DIR), which git ignores. The README's smaller records:
+``python3 -m validation.rig_records rig``.
 """
 
 from __future__ import annotations
@@ -31,9 +33,10 @@ from linearize import trim
 from validation.compare import compare
 from validation.data import read_records, synthetic_record, write_record
 from validation.estimation import fit, write_calibrated
+from validation.rig_records import RIG_NOISE, RIG_TRUTH
 
-TRUTH = {"discharge_coefficient": 0.78, "piston_damping": 640.0}   # the rig's hardware
-NOISE = {"piston_position": 5e-5, "pressure_a": 2e4, "pressure_b": 2e4}  # 0.05 mm, 0.2 bar
+TRUTH = RIG_TRUTH   # the rig's hardware: Cd 0.78, piston damping 640 N s/m
+NOISE = RIG_NOISE   # LVDT 0.05 mm, pressures 0.2 bar
 STEPS = [(0.1, 0.045), (0.7, 0.015)]   # (current after the step [A], rest position [m])
 PRESSURES = [37e5, 15e5]
 

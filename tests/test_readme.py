@@ -10,8 +10,8 @@ import pytest
 pytestmark = pytest.mark.xdist_group("quick_report")
 
 README = Path(__file__).resolve().parent.parent / "README.md"
-# the measured-data example reads the user's own rig files; the same calls run in
-# tests/test_cli_data.py on synthetic records
+# the measured-data example reads rig/*.csv, which `python3 -m validation.rig_records rig`
+# writes: tests/test_readme_rig.py runs it so (and tests/test_cli_data.py the same calls)
 BLOCKS = [b for b in re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
           if "rig/run01.csv" not in b]
 
