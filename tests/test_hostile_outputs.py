@@ -537,7 +537,8 @@ def test_every_plot_option_is_checked(capsys):
                 figure_options.append((name, action.option_strings[0]))
     assert sorted(figure_options) == [("bode", "--out"), ("schedule", "--plot"),
                                       ("simulate", "--plot"), ("static", "--plot"),
-                                      ("step", "--out"), ("transient", "--plot")]
+                                      ("step", "--out"), ("transient", "--plot"),
+                                      ("validate", "--plot")]
 
 
 # ------------------------------------------------------------------------ strict JSON
