@@ -38,12 +38,13 @@ from design.registry import loop_definition
 from .closed_loop import simulate_sampled_loop, step_metrics
 from .results import Check, check_le
 
-__all__ = ["LoopRun", "run_loop", "loop_design"]
+__all__ = ["LoopRun", "run_loop", "loop_design", "check_governor_point"]
 
 #: the governor's reference step when none is given, as a fraction of the PT speed
 GOVERNOR_STEP_FRACTION = 0.01
-#: the governor's run length when none is given [s]: its settling spec (4 s) and margin
-GOVERNOR_DURATION = 6.0
+#: the governor's run length when none is given [s]: twice its settling spec (4 s), so
+#: that the PI's slow tail has ended (at 5 s a 1 % step is still 1.4 % of itself off)
+GOVERNOR_DURATION = 8.0
 #: the governor's scheduling point when none is given (rated fuel flow)
 GOVERNOR_POINT = {"fuel_fraction": 1.0}
 
@@ -152,6 +153,8 @@ def loop_design(name: str, point: dict | None = None, design=None):
     none, is tuned at the point to its default spec.
     """
     definition = loop_definition(name)
+    if name == "governor":
+        check_governor_point(point, design)
     if design is not None:
         if design.loop.name != name:
             raise DesignError(f"validate --loop {name}: the design is of loop "
@@ -188,6 +191,21 @@ def loop_design(name: str, point: dict | None = None, design=None):
     loop = build_loop(name, point).with_controller(ctrl)
     return (_DesignAt(loop, ctrl, shipped.spec), point,
             "shipped gain schedule's controller at the point")
+
+
+def check_governor_point(point, design) -> None:
+    """The governor runs on the engine plant with the FCU lag: a point and a design at a
+    ``fuel_fraction`` only (the coupled plant's ``fuel_current`` and the corrected-speed
+    loop are other plants)."""
+    other = sorted(set(point or {}) - {"fuel_fraction"})
+    if other:
+        raise DesignError(f"validate --loop governor: --at {other[0]}: the governor runs "
+                          f"on the engine plant with the FCU loop as a lag; give --at "
+                          f"fuel_fraction=...")
+    if design is not None and "fuel_fraction" not in design.loop.operating_point:
+        raise DesignError("validate --loop governor --design: a design at fuel_fraction=... "
+                          "is needed (turboctl design --loop governor --at "
+                          "fuel_fraction=0.8 --json); this one is on another plant")
 
 
 def _same_point(a: dict, b: dict) -> bool:
@@ -268,7 +286,7 @@ def run_loop(name: str, *, point: dict | None = None, design=None, step: float |
     disturbance : (str, float), optional
         A plant input and the value it steps to at ``t = 0`` [SI].
     duration : float, optional
-        [s]; default the definition's small-step duration (governor 6 s).
+        [s]; default the definition's small-step duration (governor 8 s).
     """
     if step is not None and disturbance is not None:
         raise DesignError("validate: a reference step or a disturbance, not both")

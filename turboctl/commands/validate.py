@@ -130,6 +130,10 @@ def run(args):
     point = parse_point(args.loop, parse_assignments(args.at, "--at")) or None
     duration = _duration(args.duration)
     design = load_artifact(args.design, "design", args.loop) if args.design else None
+    if args.loop == "governor":
+        from validation.loop_run import check_governor_point
+
+        check_governor_point(point, design)  # before the tuning and the trims
     plant = definition.load_plant()
     if point is not None:
         definition.check_point(point, plant)
@@ -151,8 +155,6 @@ def run(args):
         base = (definition.travel(plant) if definition.travel_parameter else
                 float(plant.nominal_state()[plant.state_index(definition.output)]))
         step = _step_value(definition, args.step, base)
-    if args.loop == "governor" and duration is None:
-        duration = 8.0
 
     from validation.loop_run import run_loop
 
