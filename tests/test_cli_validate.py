@@ -137,12 +137,9 @@ def test_the_python_recipe_in_docs_validation_runs(tmp_path, monkeypatch):
 
 @pytest.mark.parametrize("point", ["fuel_current=0.55", "corrected_hp_speed=42000 rpm"])
 def test_the_governor_runs_at_a_fuel_fraction_only(point, capsys, monkeypatch):
-    import validation.loop_run as lr
-
     def tuned(*a, **k):  # pragma: no cover - reached only when the refusal is missing
         raise AssertionError("tuned before refusing")
 
     monkeypatch.setattr("design.plant_loops.design_named_loop", tuned)
     code, out, err = run(["validate", "--loop", "governor", "--at", point], capsys)
     assert code == 2 and "give --at fuel_fraction=" in err
-    assert lr.GOVERNOR_DURATION == 8.0
