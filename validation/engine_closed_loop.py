@@ -278,7 +278,7 @@ def closed_loop_engine(engine: Plant | None = None, outer: dict | None = None, *
                                           / math.sqrt(y_nom[engine.output_index("T1")]
                                                       / STANDARD_TEMPERATURE)))
     base = {k: float(u_nom[engine.input_index(f"{k}_angle")]) for k in ("igv", "pts")}
-    parts = {"engine": engine, "fcu": _fuel_lag(act),
+    parts = {"engine": engine, "fcu": fuel_lag_plant(act),
              "vanes": _vane_loops(vs, base, vane_bw, STANDARD_TEMPERATURE),
              "governor": _selection_plant(sel)}
     connections = {"engine.fuel_flow": "fcu.fuel_flow", "fcu.fuel_demand": "governor.fuel_demand",
@@ -377,9 +377,10 @@ def _index_of(cl, label: str) -> int:
     return labels.index(label)
 
 
-def _fuel_lag(act) -> Plant:
+def fuel_lag_plant(act) -> Plant:
     """The FCU loop as the governor sees it: ``dx/dt = a x + b w_d``, ``w_f = c x``
-    (:func:`design.fuel_actuator`, first order, strictly proper)."""
+    (:func:`design.fuel_actuator`, first order, strictly proper); input ``fuel_demand``,
+    output ``fuel_flow``."""
     b = ModelBuilder("fcu_loop", NoParameters(), "FCU loop lag (design.fuel_actuator)")
     demand = b.input("fuel_demand", "kg/s", "fuel demand", nominal=0.0, scale=0.05)
     xa = b.state("fcu_loop_lag", "kg/s", "FCU loop lag state", scale=0.05)

@@ -228,9 +228,9 @@ def _governor_plant(engine, loop):
     from linearize import trim
     from plants.compose import connect
 
-    from .engine_closed_loop import _fuel_lag  # the same lag the studies use
+    from .engine_closed_loop import fuel_lag_plant  # the same lag the studies use
 
-    lag = _fuel_lag(fuel_actuator())
+    lag = fuel_lag_plant(fuel_actuator())
     plant = connect({"engine": engine, "fcu": lag}, {"engine.fuel_flow": "fcu.fuel_flow"},
                     prefixes={"engine": "", "fcu": ""}, name="engine_with_fcu_lag")
     info = loop.operating_point
