@@ -272,6 +272,7 @@ def _csv_text(r, definition) -> str:
 
 def _figure(r, definition):
     import matplotlib
+    import numpy as np
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -284,8 +285,13 @@ def _figure(r, definition):
     a1.plot(t, r.reference * factor, ":", color="0.4", label="reference")
     a1.plot(t, r.nonlinear * factor, "-", color="C0", lw=1.8, label="nonlinear plant")
     if r.linear is not None:
+        # dashed over solid, and the largest difference said, so that coinciding curves
+        # read as agreement rather than as a missing line
+        gap = float(np.max(np.abs(r.nonlinear - r.linear)))
+        said = (f"{100 * gap / abs(r.size):.2g} % of the step" if r.case == "step" else
+                f"{gap * factor:.3g} {unit}")
         a1.plot(t, r.linear * factor, "--", color="C1", lw=1.4,
-                label="linear prediction")
+                label=f"linear prediction (largest difference {said})")
     a1.set_ylabel(f"{r.output} [{unit}]")
     a1.set_title(f"{r.loop.upper()}: {_case_text(r, definition)}")
     a1.grid(True, alpha=0.3)
