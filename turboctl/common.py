@@ -480,8 +480,11 @@ def with_defaults(parser):
 def add_plant_arguments(p) -> None:
     """--plant, --params, --set and --allow-out-of-range."""
     p.add_argument("--plant", required=True, help="plant name (igv, pts, fcu, ...)")
-    p.add_argument("--params", metavar="FILE", help="TOML file of parameter overrides")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter")
+    p.add_argument("--params", metavar="FILE",
+                   help="TOML file of parameter overrides (default: the shipped set, "
+                   "plants/data)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a parameter (repeatable; default: none)")
     add_range_option(p)
 
 
@@ -552,8 +555,11 @@ def add_data_arguments(p) -> None:
     p.add_argument("--initial", choices=("fixed", "free"), default="fixed",
                    help="initial condition: inputs as measured with the piston creeping "
                    "(fixed, default) or the current that holds it still (free)")
-    p.add_argument("--params", metavar="FILE", help="TOML file of parameter overrides")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter")
+    p.add_argument("--params", metavar="FILE",
+                   help="TOML file of parameter overrides (default: the shipped set, "
+                   "plants/data)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a parameter (repeatable; default: none)")
     p.add_argument("--plot", metavar="DIR", type=plot_folder,
                    help="write overlay figures (PNG) into DIR")
     add_range_option(p)
@@ -611,7 +617,8 @@ def add_ambient_arguments(p, all_days: bool = False) -> None:
     inputs through the ISA (:mod:`plants.atmosphere`). ``all_days``: ``--day all`` too
     (the studies that run every envelope day)."""
     names = [d.name for d in ENVELOPE_DAYS] + (["all"] if all_days else [])
-    g = p.add_argument_group("ambient (ISA; sets ambient_pressure and ambient_temperature)")
+    g = p.add_argument_group("ambient (ISA; sets ambient_pressure and ambient_temperature; "
+                             "default: the plant's nominal inputs, ISA sea level)")
     g.add_argument("--day", choices=names,
                    help="a named envelope day: cold (-30 C), isa (+15 C), hot (+50 C) at "
                    "sea level, isa_3000m" + ("; all: the four" if all_days else ""))

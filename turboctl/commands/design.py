@@ -45,13 +45,13 @@ def register(sub):
                    help="controller structure (auto: the simplest meeting the spec; p is "
                    "the paper's LVDT feedback, eq 70; default %(default)s)")
     p.add_argument("--at", action="append", metavar="NAME=VALUE",
-                   help=f"operating point: {points}")
+                   help=f"operating point (default: the loop's nominal point): {points}")
     p.add_argument("--initial", metavar="FILE",
                    help="start the engine trim from this operating point (trim --json of "
                    "plant engine); only the governor at --at fuel_fraction=... trims the "
                    "engine, any other loop refuses it")
-    p.add_argument("--sample-rate", metavar="FREQ", help="ECU sampling rate (default 1kHz)")
-    p.add_argument("--delay-samples", type=int, help="computation delay in samples (1)")
+    p.add_argument("--sample-rate", metavar="FREQ", help="ECU sampling rate (default: 1kHz)")
+    p.add_argument("--delay-samples", type=int, help="computation delay in samples (default: 1)")
     p.add_argument("--discretization", choices=["tustin", "zoh"],
                    help="discrete controller method (default tustin: bilinear)")
     p.add_argument("--json", action="store_true", help="print the design as JSON")

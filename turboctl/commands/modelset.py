@@ -42,7 +42,8 @@ def register(sub):
                    "--input; a parameter name schedules on that parameter)")
     p.add_argument("--fix", action="append", metavar="NAME=VALUE",
                    help="hold another state or input at a value at every point")
-    p.add_argument("--free", action="append", metavar="NAME", help="input to solve for")
+    p.add_argument("--free", action="append", metavar="NAME",
+                   help="input to solve for (default: the best-conditioned choice)")
     p.add_argument("--input", action="append", metavar="NAME", help="input channel to keep")
     p.add_argument("--output", action="append", metavar="NAME",
                    help="output channel to keep")

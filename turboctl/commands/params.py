@@ -13,7 +13,9 @@ def register(sub):
                        "unit, unit, provenance (seed / public / assumed / derived / "
                        "calibrated / user), and what it is.")
     p.add_argument("--plant", required=True, help="plant name (igv, pts, fcu, ...)")
-    p.add_argument("--params", metavar="FILE", help="TOML file of parameter overrides")
+    p.add_argument("--params", metavar="FILE",
+                   help="TOML file of parameter overrides (default: the shipped set, "
+                   "plants/data)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a parameter, e.g. --set 'supply_pressure=15 bar'")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")

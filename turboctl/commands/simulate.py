@@ -38,8 +38,11 @@ def register(sub):
                    help="input value from t=0, e.g. current=0.1 or 'supply_pressure=15 bar'")
     p.add_argument("--duration", type=float, default=0.5, help="simulated time [s]")
     p.add_argument("--samples", type=int, default=1001, help="output samples")
-    p.add_argument("--params", metavar="FILE", help="TOML file of parameter overrides")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter")
+    p.add_argument("--params", metavar="FILE",
+                   help="TOML file of parameter overrides (default: the shipped set, "
+                   "plants/data)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a parameter (repeatable; default: none)")
     p.add_argument("--csv", metavar="FILE", type=output_file,
                    help="write the run over time to CSV, display units in the headers: "
                    "time, inputs, states and outputs, or with --output time, inputs and "

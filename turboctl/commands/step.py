@@ -33,7 +33,9 @@ def register(sub):
     p.add_argument("--input", required=True, metavar="NAME", help="input to step")
     p.add_argument("--output", action="append", metavar="NAME",
                    help="output to show (repeatable; default the first two)")
-    p.add_argument("--amplitude", metavar="VALUE", help="step size (with unit unless SI)")
+    p.add_argument("--amplitude", metavar="VALUE",
+                   help="step size (with unit unless SI; default: 1 %% of "
+                   "max(|value|, scale))")
     p.add_argument("--duration", type=float, default=0.1, help="time span [s]")
     p.add_argument("--nonlinear", action="store_true", help="overlay the nonlinear response")
     p.add_argument("--out", metavar="FILE", type=plot_file,

@@ -39,7 +39,9 @@ def register(sub):
     p.add_argument("--fix", action="append", metavar="NAME=VALUE",
                    help="hold a state/input at, or constrain an output to, a value "
                    "(unit required unless the display unit is SI)")
-    p.add_argument("--free", action="append", metavar="NAME", help="input to solve for")
+    p.add_argument("--free", action="append", metavar="NAME",
+                   help="input to solve for (default: as many as are fixed, the "
+                   "best-conditioned choice)")
     p.add_argument("--bound", action="append", metavar="NAME=LOW:HIGH",
                    help="bounds of a free variable, e.g. current=0:0.8 (either side may "
                    "be empty)")
