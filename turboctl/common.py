@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import argparse
 import contextlib
 import csv
 import io
@@ -50,6 +51,7 @@ __all__ = [
     "strict_json",
     "write_json",
     "write_csv",
+    "confirm_written",
     "stamp_comment",
     "save_figure",
     "PLOT_FORMATS",
@@ -192,14 +194,20 @@ def print_table(rows: list[dict], columns: list[str], out=None) -> None:
         out.write("  ".join(v.ljust(w) for v, w in zip(row, widths)).rstrip() + "\n")
 
 
-def response_csv(plant, response) -> str:
-    """CSV text of a simulation: time, inputs, states, outputs in display units."""
+def response_csv(plant, response, outputs: list[str] | None = None) -> str:
+    """CSV text of a simulation: time, inputs, states, outputs in display units (named in
+    the headers); with ``outputs``, time, the inputs and those outputs only."""
     buf = io.StringIO()
     writer = csv.writer(buf)
     columns = [("time", "s", response.time)]
-    for group, data in ((plant.inputs, response.inputs), (plant.states, response.states),
-                        (plant.outputs, response.outputs)):
+    groups = ((plant.inputs, response.inputs), (plant.states, response.states),
+              (plant.outputs, response.outputs))
+    if outputs is not None:
+        groups = (groups[0], groups[2])
+    for group, data in groups:
         for k, sig in enumerate(group):
+            if outputs is not None and group is plant.outputs and sig.name not in outputs:
+                continue
             columns.append((sig.name, sig.display_unit,
                             [from_si(v, sig.unit, sig.display_unit) for v in data[k]]))
     seen, header, series = set(), [], []
@@ -302,14 +310,27 @@ def dump_json(obj, stamp: bool | dict = True) -> str:
     return json.dumps(data, indent=2, sort_keys=False, allow_nan=False)
 
 
-def write_json(path, obj, option: str = "--json") -> Path:
-    """Write :func:`dump_json` of ``obj`` to ``path`` atomically."""
-    return atomic_write_text(path, dump_json(obj) + "\n", option=option)
+def confirm_written(path, what: str = "") -> None:
+    """The one confirmation of a file written: ``wrote PATH`` on stderr (stdout carries
+    the results, so that ``design --json > file`` stays clean)."""
+    print(f"wrote {path}" + (f" ({what})" if what else ""), file=sys.stderr)
 
 
-def write_csv(path, text: str, option: str = "--csv") -> Path:
-    """Write CSV ``text`` to ``path`` atomically, after the provenance comment line."""
-    return atomic_write_text(path, stamp_comment() + text, option=option)
+def write_json(path, obj, option: str = "--json", confirm: bool = True) -> Path:
+    """Write :func:`dump_json` of ``obj`` to ``path`` atomically (confirmed on stderr)."""
+    out = atomic_write_text(path, dump_json(obj) + "\n", option=option)
+    if confirm:
+        confirm_written(path)
+    return out
+
+
+def write_csv(path, text: str, option: str = "--csv", confirm: bool = True) -> Path:
+    """Write CSV ``text`` to ``path`` atomically, after the provenance comment line
+    (confirmed on stderr)."""
+    out = atomic_write_text(path, stamp_comment() + text, option=option)
+    if confirm:
+        confirm_written(path)
+    return out
 
 
 # --------------------------------------------------------------------------- figures
@@ -326,9 +347,10 @@ def plot_format(path, option: str = "--plot") -> str:
     return PLOT_FORMATS[suffix]
 
 
-def save_figure(fig, path, option: str = "--plot", dpi: int = 110) -> Path:
+def save_figure(fig, path, option: str = "--plot", dpi: int = 110,
+                confirm: bool = True) -> Path:
     """Save a matplotlib figure to ``path`` atomically, in the format its suffix names
-    (:data:`PLOT_FORMATS`), and close it."""
+    (:data:`PLOT_FORMATS`), and close it (confirmed on stderr)."""
     fmt = plot_format(path, option)
     try:
         with atomic_path(path, option=option) as tmp:
@@ -337,6 +359,8 @@ def save_figure(fig, path, option: str = "--plot", dpi: int = 110) -> Path:
         import matplotlib.pyplot as plt
 
         plt.close(fig)
+    if confirm:
+        confirm_written(path)
     return Path(path)
 
 
@@ -432,11 +456,35 @@ def check_outputs(args) -> None:
 # ---------------------------------------------------------------- shared by commands
 
 
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """``--help`` with each option's default: ``(default: X)`` appended where argparse
+    holds a default (not None, not a flag's False, not an empty list) and the help text
+    does not already state it; defaults computed later are stated in the help texts."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if ("default" in text or default in (None, False, argparse.SUPPRESS)
+                or default == [] or not action.option_strings):
+            return text
+        return f"{text} (default: %(default)s)"
+
+
+def with_defaults(parser):
+    """Set :class:`DefaultsHelpFormatter` on a command's parser (its ``register``)."""
+    parser.formatter_class = DefaultsHelpFormatter
+    return parser
+
+
+
 def add_plant_arguments(p) -> None:
     """--plant, --params, --set and --allow-out-of-range."""
     p.add_argument("--plant", required=True, help="plant name (igv, pts, fcu, ...)")
-    p.add_argument("--params", metavar="FILE", help="TOML file of parameter overrides")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter")
+    p.add_argument("--params", metavar="FILE",
+                   help="TOML file of parameter overrides (default: the shipped set, "
+                   "plants/data)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a parameter (repeatable; default: none)")
     add_range_option(p)
 
 
@@ -445,7 +493,9 @@ def add_point_arguments(p) -> None:
     the ambient (:func:`add_ambient_arguments`)."""
     add_plant_arguments(p)
     p.add_argument("--at", action="append", metavar="NAME=VALUE",
-                   help="fix a state, input or output (repeatable)")
+                   help="fix a state, input or output (repeatable), or a loop's "
+                   "operating-point word as on design --at (EHSA stroke_fraction=0.5, FCU "
+                   "valve_fraction=60%%); a rated signal also in %% (shaft_power=70%%)")
     p.add_argument("--free", action="append", metavar="NAME",
                    help="input to solve for (default: the best-conditioned choice)")
     p.add_argument("--hold", action="store_true",
@@ -505,8 +555,11 @@ def add_data_arguments(p) -> None:
     p.add_argument("--initial", choices=("fixed", "free"), default="fixed",
                    help="initial condition: inputs as measured with the piston creeping "
                    "(fixed, default) or the current that holds it still (free)")
-    p.add_argument("--params", metavar="FILE", help="TOML file of parameter overrides")
-    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a parameter")
+    p.add_argument("--params", metavar="FILE",
+                   help="TOML file of parameter overrides (default: the shipped set, "
+                   "plants/data)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a parameter (repeatable; default: none)")
     p.add_argument("--plot", metavar="DIR", type=plot_folder,
                    help="write overlay figures (PNG) into DIR")
     add_range_option(p)
@@ -518,6 +571,8 @@ def values(plant, items, option: str, check: bool = True) -> dict[str, float]:
 
     A name given twice with different values (``--fix current=0.3 --fix current=0.4``) is
     a contradiction and refused; twice with the same value is accepted."""
+    from .vocabulary import word_value
+
     out: dict[str, float] = {}
     typed: dict[str, str] = {}
     for item in items or []:
@@ -525,7 +580,13 @@ def values(plant, items, option: str, check: bool = True) -> dict[str, float]:
             if not part.strip():
                 continue
             for k, v in parse_assignments([part], option).items():
-                value = signal_value(plant, k, v, check)
+                # an operating-point word of the loops (stroke_fraction=0.5) names the
+                # signal it fixes, with the same meaning as on design --at
+                word = word_value(plant, k, v, option) if check else None
+                if word is not None:
+                    k, v, value = word[0], f"{k}={v}", plant.check_value(word[0], word[1])
+                else:
+                    value = signal_value(plant, k, v, check)
                 if k in out and out[k] != value:
                     raise SignalError(f"{option} {k} is given twice with different values "
                                       f"({typed[k]!r} and {v!r}); give it once")
@@ -556,7 +617,8 @@ def add_ambient_arguments(p, all_days: bool = False) -> None:
     inputs through the ISA (:mod:`plants.atmosphere`). ``all_days``: ``--day all`` too
     (the studies that run every envelope day)."""
     names = [d.name for d in ENVELOPE_DAYS] + (["all"] if all_days else [])
-    g = p.add_argument_group("ambient (ISA; sets ambient_pressure and ambient_temperature)")
+    g = p.add_argument_group("ambient (ISA; sets ambient_pressure and ambient_temperature; "
+                             "default: the plant's nominal inputs, ISA sea level)")
     g.add_argument("--day", choices=names,
                    help="a named envelope day: cold (-30 C), isa (+15 C), hot (+50 C) at "
                    "sea level, isa_3000m" + ("; all: the four" if all_days else ""))
@@ -746,5 +808,5 @@ def print_fits(result) -> None:
 def save_figures(figures, directory):
     """Save ``(stem, figure)`` pairs as PNG files in ``directory`` (atomically)."""
     for stem, fig in figures:
-        save_figure(fig, Path(directory) / f"{stem}.png")
-    print(f"\n{len(figures)} figure(s) written to {directory}")
+        save_figure(fig, Path(directory) / f"{stem}.png", confirm=False)
+    confirm_written(directory, f"{len(figures)} figure(s)")

@@ -45,13 +45,13 @@ def register(sub):
                    help="controller structure (auto: the simplest meeting the spec; p is "
                    "the paper's LVDT feedback, eq 70; default %(default)s)")
     p.add_argument("--at", action="append", metavar="NAME=VALUE",
-                   help=f"operating point: {points}")
+                   help=f"operating point (default: the loop's nominal point): {points}")
     p.add_argument("--initial", metavar="FILE",
                    help="start the engine trim from this operating point (trim --json of "
                    "plant engine); only the governor at --at fuel_fraction=... trims the "
                    "engine, any other loop refuses it")
-    p.add_argument("--sample-rate", metavar="FREQ", help="ECU sampling rate (default 1kHz)")
-    p.add_argument("--delay-samples", type=int, help="computation delay in samples (1)")
+    p.add_argument("--sample-rate", metavar="FREQ", help="ECU sampling rate (default: 1kHz)")
+    p.add_argument("--delay-samples", type=int, help="computation delay in samples (default: 1)")
     p.add_argument("--discretization", choices=["tustin", "zoh"],
                    help="discrete controller method (default tustin: bilinear)")
     p.add_argument("--json", action="store_true", help="print the design as JSON")
@@ -60,6 +60,9 @@ def register(sub):
     p.add_argument("--allow-fail", action="store_true",
                    help="exit 0 even when a spec is missed")
     add_ambient_arguments(p)
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 
@@ -97,7 +100,6 @@ def run(args):
     data = d.to_dict()
     if args.output:
         write_json(args.output, data, "--output")
-        print(f"wrote {args.output}", file=sys.stderr)
     code = 0 if (d.met or args.allow_fail) else 1
     if args.json:
         print(dump_json(data))
@@ -150,7 +152,6 @@ def run_at_ambient(args, point, ambient) -> int:
                                       "temperature_K": ambient.temperature})
     if args.output:
         write_json(args.output, data, "--output")
-        print(f"wrote {args.output}", file=sys.stderr)
     code = 0 if (d.met or args.allow_fail) else 1
     if args.json:
         print(dump_json(data))

@@ -50,6 +50,9 @@ def register(sub):
                    help="calibrated TOML file")
     p.add_argument("--json", metavar="FILE", type=output_file,
                    help="write the result as JSON")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 
@@ -97,7 +100,9 @@ def run(args):
     print_fits(result.before)
     print("\nafter:")
     print_fits(result.after)
-    print(f"\ncalibrated parameters written to {args.out}")
+    from ..common import confirm_written
+
+    confirm_written(args.out, "calibrated parameters")
     if args.json:
         write_json(args.json, marked(result.as_dict(), args))
     if args.plot:

@@ -28,7 +28,7 @@ def register(sub):
         "with the sampled ECU running the designed FCU, IGV and PTS position loops and the "
         "governor/limiter selection, from the closed loop's trimmed steady state at the "
         "ambient day: accel (idle -> maximum), decel (maximum -> idle), dump (full load "
-        "dump at maximum), accept (load 50 -> 100 %%). Prints the metrics and the checks; "
+        "dump at maximum), accept (load 50 -> 100 %). Prints the metrics and the checks; "
         "exit 1 when a check fails (0 with --allow-fail). Example: turboctl transient "
         "--manoeuvre dump --day hot --plot dump.png")
     p.add_argument("--manoeuvre", required=True, choices=MANOEUVRES)
@@ -47,6 +47,9 @@ def register(sub):
                    help="write a figure (.png, .pdf or .svg)")
     p.add_argument("--allow-fail", action="store_true",
                    help="exit 0 even when a check fails")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 
@@ -99,7 +102,6 @@ def run(args):
                                args.manoeuvre, "day": args.day, "passed": passed,
                                "metrics": res["metrics"], "error": res["error"],
                                "checks": [c.as_dict() for c in res["checks"]]})
-        print(f"wrote {args.json}", file=sys.stderr)
     if args.csv and sec.curves:
         curve = sec.curves[0]
         buf = io.StringIO()
@@ -109,7 +111,6 @@ def run(args):
         for k in range(len(curve.x)):
             w.writerow([f"{curve.x[k]:.10g}", *(f"{c[k]:.10g}" for c in cols)])
         write_csv(args.csv, buf.getvalue())
-        print(f"wrote {args.csv}", file=sys.stderr)
     if args.plot:
         import matplotlib
 
@@ -120,5 +121,4 @@ def run(args):
         sec.full_figure(fig)
         fig.tight_layout()
         save_figure(fig, args.plot)
-        print(f"wrote {args.plot}", file=sys.stderr)
     return 0 if (passed or args.allow_fail) else 1
