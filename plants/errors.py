@@ -15,6 +15,7 @@ __all__ = [
     "SimulationError",
     "SteadyStateError",
     "ArgumentTypeError",
+    "ExportError",
 ]
 
 
@@ -49,3 +50,8 @@ class SteadyStateError(TurboctlError, RuntimeError):
 class ArgumentTypeError(TurboctlError, TypeError):
     """An argument of the Python API of the wrong type (a list where a name is expected,
     a number where a mapping is); the message names the argument and what it takes."""
+
+
+class ExportError(TurboctlError, RuntimeError):
+    """An export could not be written: an unwritable or wrong target, no C compiler, a
+    compilation that failed; the message names the target or the tool."""
