@@ -157,6 +157,8 @@ def _check_target(path) -> Path:
     if target.is_dir():
         raise ExportError(f"{path}: is a folder; give the .fmu file to write")
     folder = target.parent
+    if folder.exists() and not folder.is_dir():
+        raise ExportError(f"{path}: {folder} is a file, not a folder")
     if not folder.is_dir():
         raise ExportError(f"{path}: no such folder {folder}")
     if not os.access(folder, os.W_OK | os.X_OK):
