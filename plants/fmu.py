@@ -361,7 +361,8 @@ def _model_description(model: Plant, x0: np.ndarray, ident: str) -> tuple[str, s
               "canSerializeFMUstate": "false", "providesDirectionalDerivative": "true",
               "canNotUseMemoryManagementFunctions": "true"}
     me = ET.SubElement(root, "ModelExchange", {**common,
-                                                "completedIntegratorStepNotNeeded": "true"})
+                                                # the domain is checked there
+                                                "completedIntegratorStepNotNeeded": "false"})
     cs = ET.SubElement(root, "CoSimulation", {**common,
                                                "canHandleVariableCommunicationStepSize":
                                                    "true"})
@@ -454,6 +455,28 @@ def _row_columns(sp, row: int) -> list[int]:
     return [c for r, c in zip(*rows) if r == row]
 
 
+def _domain_tables(model: Plant) -> str:
+    """The plant's domain bounds as C tables: value reference, bounds, text."""
+    nx, nu = model.nstates, model.ninputs
+    states = {n: i for i, n in enumerate(model.state_names)}
+    refs, lows, highs, texts = [], [], [], []
+    for b in model.domain:  # a name both state and output is the state, as in simulation
+        if b.name in states:
+            refs.append(str(states[b.name]))
+        else:
+            refs.append(str(2 * nx + nu + model.output_index(b.name)))
+        lows.append(_c_double(-1e300 if b.low is None else b.low))
+        highs.append(_c_double(1e300 if b.high is None else b.high))
+        texts.append(_c_string(b.describe(model.signal(b.name).unit)))
+    n = len(refs)
+    if not n:  # C has no empty arrays
+        refs, lows, highs, texts = ["0"], ["0.0"], ["0.0"], ['""']
+    return (f"#define NDOMAIN {n}\n"
+            + _table("unsigned", "DOMAIN_VR", refs) + _table("double", "DOMAIN_LOW", lows)
+            + _table("double", "DOMAIN_HIGH", highs)
+            + _table("char *const", "DOMAIN_TEXT", texts))
+
+
 def _version() -> str:
     try:
         from importlib.metadata import version
@@ -495,6 +518,7 @@ def _model_header(model: Plant, x0: np.ndarray, guid: str, ident: str, sizes: di
     body += _table("char", "HELD", [str(int(s.name in held)) for s in model.states])
     body += _table("char *const", "NAMES", [_c_string(v.name) for v in variables])
     body += _table("char *const", "UNITS", [_c_string(v.unit) for v in variables])
+    body += _domain_tables(model)
     a = [[RODAS3["a"].get((i, j), 0.0) for j in range(4)] for i in range(4)]
     c = [[RODAS3["c"].get((i, j), 0.0) for j in range(4)] for i in range(4)]
     body += f"#define RODAS3_GAMMA {_c_double(RODAS3['gamma'])}\n"

@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 
 fmpy = pytest.importorskip("fmpy")
+from fmpy.fmi1 import FMICallException  # noqa: E402
 from fmpy.fmi2 import FMU2Model  # noqa: E402
 from fmpy.validation import validate_fmu  # noqa: E402
 
@@ -238,7 +239,7 @@ def test_directional_derivatives_are_the_exact_jacobian(fmus):
 
 
 def test_out_of_range_parameter_is_refused_by_the_fmu(fmus):
-    with pytest.raises(Exception, match="fmi2SetReal"):
+    with pytest.raises(FMICallException, match="fmi2SetReal"):
         fmpy.simulate_fmu(str(fmus["igv"]), stop_time=1e-3, fmi_type="ModelExchange",
                           start_values={"parameters.density": -1.0})
 
@@ -278,3 +279,23 @@ def test_bad_exports_are_one_clear_error_and_leave_files_alone(tmp_path, monkeyp
         plant_fmu.write_fmu("igv", keep)
     assert keep.read_bytes() == b"a user's file"
     assert sorted(os.listdir(tmp_path)) == ["dir.fmu", "keep.fmu"]  # no temporaries left
+
+
+@pytest.mark.parametrize("fmi_type", ["ModelExchange", "CoSimulation"])
+def test_leaving_the_physical_domain_is_an_error_naming_time_signal_and_bound(fmus, fmi_type):
+    """A 150 kN pull on the IGV piston: chamber B falls below vacuum about 50 us later
+    (Python: SimulationError at 5.2e-5 s after the step); the FMU stops there too."""
+    messages = []
+
+    def logger(component, instance, status, category, message):
+        messages.append(message.decode())
+
+    signal = np.array([(0.0, 0.0), (1e-3, 0.0), (1e-3, -1.5e5), (5e-3, -1.5e5)],
+                      dtype=[("time", float), ("inputs.load_force", float)])
+    with pytest.raises(FMICallException):
+        fmpy.simulate_fmu(str(fmus["igv"]), stop_time=5e-3, input=signal, fmi_type=fmi_type,
+                          output_interval=1e-4, logger=logger)
+    text = " ".join(messages)
+    assert "left its physical domain" in text and "pressure_b >= -101325 Pa" in text
+    when = float(text.split("at t = ")[1].split(" s")[0])
+    assert 1e-3 < when < 1e-3 + 2e-4

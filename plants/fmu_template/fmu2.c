@@ -14,6 +14,8 @@
  * Co-Simulation: fmi2DoStep integrates with the fixed-step RODAS3 of
  * plants.integration.rosenbrock_integrator (inputs held over the communication step),
  * in equal steps no longer than the parameter solver.step_size.
+ * The physical domain (plant.domain) is checked after initialization and every accepted
+ * step (fmi2CompletedIntegratorStep, each RODAS3 step).
  */
 
 #include <math.h>
@@ -93,6 +95,22 @@ static int update(Instance *c) {
             return 1;
         }
     c->dirty = 0;
+    return 0;
+}
+
+/* the physical domain (plant.domain), checked on every accepted step: leaving it is an
+   error naming the time, the signal and the bound, never a silent non-physical value */
+static int check_domain(Instance *c) {
+    int k;
+    if (update(c)) return 1;
+    for (k = 0; k < NDOMAIN; k++) {
+        double v = c->r[DOMAIN_VR[k]];
+        if (!(v >= DOMAIN_LOW[k] && v <= DOMAIN_HIGH[k])) {
+            logmsg(c, fmi2Error, "the plant left its physical domain at t = %.9g s: %s fails "
+                   "(%s = %.6g)", c->time, DOMAIN_TEXT[k], NAMES[DOMAIN_VR[k]], v);
+            return 1;
+        }
+    }
     return 0;
 }
 
@@ -297,7 +315,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component comp) {
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
     Instance *c = (Instance *)comp;
-    if (steady_state(c) || update(c)) return fmi2Error;
+    if (steady_state(c) || check_domain(c)) return fmi2Error;
     c->mode = c->type == fmi2ModelExchange ? MODE_EVENT : MODE_STEP;
     return fmi2OK;
 }
@@ -464,9 +482,10 @@ fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
 
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetPrior, fmi2Boolean *enterEvent,
                                        fmi2Boolean *terminate) {
-    (void)c; (void)noSetPrior;
+    (void)noSetPrior;
     *enterEvent = fmi2False;
     *terminate = fmi2False;
+    if (check_domain((Instance *)c)) { *terminate = fmi2True; return fmi2Error; }
     return fmi2OK;
 }
 
@@ -535,6 +554,7 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real t, fmi2Real h, fmi2Boolean no
     for (k = 0; k < steps; k++) {
         if (rodas3_step(c, dt)) return fmi2Error;
         c->time = t + (double)(k + 1) * dt;
+        if (check_domain(c)) return fmi2Error;
     }
     c->time = t + h;
     return update(c) ? fmi2Error : fmi2OK;
