@@ -177,9 +177,10 @@ def _run(command: list[str], what: str) -> None:
     try:
         subprocess.run(command, check=True, capture_output=True, timeout=1800)
     except subprocess.CalledProcessError as exc:
-        first = (exc.stderr or b"").decode(errors="replace").strip().splitlines()
+        lines = (exc.stderr or b"").decode(errors="replace").strip().splitlines()
+        errors = [line for line in lines if "error" in line] or lines
         raise ExportError(f"compiling {what} failed ({command[0]}): "
-                          f"{first[0] if first else 'exit status ' + str(exc.returncode)}"
+                          f"{errors[0] if errors else 'exit status ' + str(exc.returncode)}"
                           ) from None
     except (OSError, subprocess.SubprocessError) as exc:
         raise ExportError(f"compiling {what} failed ({command[0]}): {exc}") from None
