@@ -54,14 +54,17 @@ from .model import Plant
 from .registry import load
 from .units import from_si, ureg
 
-__all__ = ["write_fmu", "FMU_COMPILE_FLAGS", "DEFAULT_COSIM_STEP"]
+__all__ = ["write_fmu", "FMU_COMPILE_FLAGS", "DEFAULT_COSIM_STEP", "COSIM_STEPS"]
 
 #: compiler flags of the FMU's shared library (the CasADi part is cached with them)
 FMU_COMPILE_FLAGS = ("-O2", "-fPIC", "-fvisibility=hidden")
 
 #: default largest RODAS3 step of the Co-Simulation interface [s]: 16 steps over a
-#: period of the EHSA's 630 Hz hydraulic mode
+#: period of the EHSA's 630 Hz hydraulic mode (the FCU's and the turboshaft's hydraulics
+#: alike); the engine alone has no mode that fast: at 1 ms it agrees with 10 us steps to
+#: 1e-7 (docs/export-fmu.md)
 DEFAULT_COSIM_STEP = 1e-4
+COSIM_STEPS = {"engine": 1e-3}
 
 TEMPLATE = Path(__file__).with_name("fmu_template")
 _TEMPLATE_FILES = ("fmu2.c", "fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
@@ -317,7 +320,8 @@ def _variables(model: Plant, x0: np.ndarray) -> list[_Variable]:
     out.append(_Variable("solver.step_size", "Co-Simulation only: the largest step of the "
                          "embedded fixed-step RODAS3 (each communication step is split "
                          "into equal steps no longer than this)", "parameter", "tunable",
-                         "s", start=DEFAULT_COSIM_STEP, initial="exact", low=1e-9, high=1.0,
+                         "s", start=COSIM_STEPS.get(model.name, DEFAULT_COSIM_STEP),
+                         initial="exact", low=1e-9, high=1.0,
                          display="ms", bounded=True))
     assert len(out) == 2 * nx + model.ninputs + model.noutputs + len(values) + 1
     return out
@@ -360,7 +364,7 @@ def _model_description(model: Plant, x0: np.ndarray, ident: str) -> tuple[str, s
     })
     common = {"modelIdentifier": ident, "canGetAndSetFMUstate": "false",
               "canSerializeFMUstate": "false", "providesDirectionalDerivative": "true",
-              "canNotUseMemoryManagementFunctions": "true"}
+              "canNotUseMemoryManagementFunctions": "false"}
     me = ET.SubElement(root, "ModelExchange", {**common,
                                                 # the domain is checked there
                                                 "completedIntegratorStepNotNeeded": "false"})
