@@ -32,8 +32,11 @@ import plants  # noqa: E402
 from plants import fmu as plant_fmu  # noqa: E402
 from plants.errors import ExportError, ParameterError, UnknownPlantError  # noqa: E402
 
-pytestmark = pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
-                                reason="no C compiler")
+pytestmark = [
+    pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
+                       reason="no C compiler"),
+    pytest.mark.xdist_group("fmu"),  # one worker builds the session's FMUs once
+]
 
 #: the step of every match test: input, value after the step, duration [s]
 STEPS = {"igv": ("current", 0.35, 0.05), "fcu": ("current", 0.6, 0.02)}
