@@ -17,7 +17,8 @@ as one ``.fmu`` file for a hardware-in-the-loop rig or any FMI importer:
   parameters are tunable; ``solver.step_size`` is the Co-Simulation step.
 - **Initialization**: ``fmi2ExitInitializationMode`` solves the steady state at the
   inputs and parameters then set, by Newton on the exact Jacobian in scaled variables
-  (the C twin of :meth:`plants.model.Plant.nominal_state`); the states the plant holds
+  (the C twin of :meth:`plants.model.Plant.nominal_state`), by continuation from the
+  exported operating point when that fails; the states the plant holds
   for its nominal state (the EHSA piston) keep their start values (``initial="exact"``),
   the others are iteration variables (``initial="approx"``, started from the Python
   steady state at the exported parameters).

@@ -302,3 +302,19 @@ def test_leaving_the_physical_domain_is_an_error_naming_time_signal_and_bound(fm
     assert "left its physical domain" in text and "pressure_b >= -101325 Pa" in text
     when = float(text.split("at t = ")[1].split(" s")[0])
     assert 1e-3 < when < 1e-3 + 2e-4
+
+
+def test_initialization_far_from_the_exported_point_matches_trim(fmus):
+    """The FCU with its pump stopped: Newton from the exported steady state fails, the
+    FMU's continuation from the exported operating point reaches the steady state that
+    linearize.trim (Python, its own continuation) finds."""
+    from linearize import trim
+
+    plant = plants.load("fcu")
+    result = fmpy.simulate_fmu(str(fmus["fcu"]), stop_time=1e-4, fmi_type="ModelExchange",
+                               start_values={"inputs.pump_speed": 0.0},
+                               output=[f"states.{n}" for n in plant.state_names])
+    x = np.array([result[0][f"states.{n}"] for n in plant.state_names])
+    op = trim(plant, fix={"pump_speed": 0.0})
+    np.testing.assert_allclose(x / plant.state_scales(), op.states / plant.state_scales(),
+                               rtol=0, atol=1e-7)

@@ -168,27 +168,24 @@ static double scaled_residual(Instance *c, const int *free_idx, int nf, double *
     return big;
 }
 
-static int steady_state(Instance *c) {
-    int free_idx[NX + 1], nf = 0, i, j, it, worst = 0;
+/* Newton on the free states from their current values: 0 converged, 1 not converged
+   (norm and worst say where), 2 the graph could not be evaluated */
+static int newton(Instance *c, const int *free_idx, int nf, double *norm_out, int *worst) {
+    int i, j, it;
     double *x = c->r + VR_X, res[NX + 1], norm;
-    for (i = 0; i < NX; i++)
-        if (!HELD[i]) free_idx[nf++] = i;
-    if (nf == 0) return 0;
-    if (eval_f(c, x, c->xdot)) return 1;
-    norm = scaled_residual(c, free_idx, nf, res, &worst);
+    if (eval_f(c, x, c->xdot)) return 2;
+    norm = scaled_residual(c, free_idx, nf, res, worst);
     for (it = 0; it < NEWTON_MAX_ITER && norm > NEWTON_ABSTOL; it++) {
         double trial[NX + 1], dz[NX + 1], lambda = 1.0, step = 0.0;
         int half;
-        if (eval_jac(c, x)) return 1;
+        if (!isfinite(norm)) break;
+        if (eval_jac(c, x)) return 2;
         for (i = 0; i < nf; i++)
             for (j = 0; j < nf; j++) {
                 int r = free_idx[i], s = free_idx[j];
                 c->mat[i * nf + j] = c->jac[s * NX + r] * SCALE[s] / SCALE[r];
             }
-        if (lu_factor(c->mat, c->piv, nf)) {
-            logmsg(c, fmi2Error, "initial steady state: singular Jacobian (at iteration %d)", it);
-            return 1;
-        }
+        if (lu_factor(c->mat, c->piv, nf)) break;  /* singular: not converged */
         for (j = 0; j < nf; j++) dz[j] = res[j];
         lu_solve(c->mat, c->piv, nf, dz);
         memcpy(trial, x, sizeof(double) * NX);
@@ -197,10 +194,11 @@ static int steady_state(Instance *c) {
         for (half = 0; half < 30; half++) {
             double tn;
             int tw;
-            for (j = 0; j < nf; j++) trial[free_idx[j]] = x[free_idx[j]] - lambda * dz[j] * SCALE[free_idx[j]];
-            if (eval_f(c, trial, c->xdot)) return 1;
+            for (j = 0; j < nf; j++)
+                trial[free_idx[j]] = x[free_idx[j]] - lambda * dz[j] * SCALE[free_idx[j]];
+            if (eval_f(c, trial, c->xdot)) return 2;
             tn = scaled_residual(c, free_idx, nf, res, &tw);
-            if (isfinite(tn) && (tn < 10.0 * norm || half == 29)) { norm = tn; worst = tw; break; }
+            if (isfinite(tn) && (tn < 10.0 * norm || half == 29)) { norm = tn; *worst = tw; break; }
             lambda *= 0.5;
         }
         memcpy(x, trial, sizeof(double) * NX);
@@ -208,9 +206,48 @@ static int steady_state(Instance *c) {
         if (step < NEWTON_ABSTOL) break;
     }
     c->dirty = 1;
-    if (!(norm <= NEWTON_ACCEPT)) {
+    *norm_out = norm;
+    return norm <= NEWTON_ACCEPT ? 0 : 1;
+}
+
+/* The steady state at the inputs and parameters set, the held states kept: Newton from
+   the states' values (the exported steady state unless set); when that fails, by
+   continuation from the exported operating point (inputs and parameters moved from their
+   start values to those set in steps, adapted to Newton's success), as linearize.trim
+   reaches a far target. */
+static int known_vr(int k) { return k < NU ? VR_U + k : VR_P + (k - NU); }
+
+static int steady_state(Instance *c) {
+    int free_idx[NX + 1], nf = 0, i, rc, worst = 0;
+    double *x = c->r + VR_X, norm = 0.0, target[NU + NP + 1], saved[NX + 1];
+    double done = 0.0, delta = 0.25;
+    for (i = 0; i < NX; i++)
+        if (!HELD[i]) free_idx[nf++] = i;
+    if (nf == 0) return 0;
+    memcpy(saved, x, sizeof(double) * NX);
+    rc = newton(c, free_idx, nf, &norm, &worst);
+    if (rc == 0) return 0;
+    for (i = 0; i < NU + NP; i++) target[i] = c->r[known_vr(i)];
+    for (i = 0; i < nf; i++) x[free_idx[i]] = START[VR_X + free_idx[i]];
+    while (done < 1.0 && delta >= 1.0 / 65536) {
+        double next = fmin(1.0, done + delta), before[NX + 1];
+        int k;
+        for (k = 0; k < NU + NP; k++) {
+            double s0 = START[known_vr(k)];
+            c->r[known_vr(k)] = s0 + next * (target[k] - s0);
+        }
+        memcpy(before, x, sizeof(double) * NX);
+        rc = newton(c, free_idx, nf, &norm, &worst);
+        if (rc == 0) { done = next; delta = fmin(2.0 * delta, 1.0); }
+        else { memcpy(x, before, sizeof(double) * NX); delta *= 0.5; }
+    }
+    for (i = 0; i < NU + NP; i++) c->r[known_vr(i)] = target[i];
+    c->dirty = 1;
+    if (done < 1.0) {
+        memcpy(x, saved, sizeof(double) * NX);
         logmsg(c, fmi2Error, "initial steady state did not converge; largest residual %.3g "
-               "in d(%s)/dt", norm, NAMES[VR_X + worst]);
+               "in d(%s)/dt (continuation from the exported operating point stopped at "
+               "%.1f %% of the way)", norm, NAMES[VR_X + worst], 100.0 * done);
         return 1;
     }
     return 0;
