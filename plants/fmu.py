@@ -276,9 +276,8 @@ class _Variable:
 
 
 def _derivative_unit(unit: str) -> str:
-    if not unit:
-        return "1/s"
-    return f"({unit})/s" if any(c in unit for c in "/*") else f"{unit}/s"
+    """The unit of a state's time derivative, in the plants' notation (``m/s**2``)."""
+    return format(ureg.Unit(f"({unit or 1})/s"), "~C")
 
 
 def _variables(model: Plant, x0: np.ndarray) -> list[_Variable]:
