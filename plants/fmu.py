@@ -115,8 +115,9 @@ def write_fmu(plant: str, path, parameters: Mapping | None = None) -> Path:
     functions = _functions(model, ident)
     sizes = {k: max(getattr(f, k)() for f in functions)
              for k in ("sz_arg", "sz_res", "sz_iw", "sz_w")}
-    description, guid = _model_description(model, x0, ident)
-    header = _model_header(model, x0, guid, ident, sizes)
+    variables = _variables(model, x0)
+    description, guid = _model_description(model, variables, ident)
+    header = _model_header(model, variables, guid, ident, sizes)
     try:
         with tempfile.TemporaryDirectory(dir=target.parent, prefix=".turboctl-fmu-") as tmp:
             build = Path(tmp)
@@ -350,8 +351,9 @@ def _display_unit(unit: str, display: str) -> tuple[float, float]:
     return from_si(1.0, unit, display) - offset, offset
 
 
-def _model_description(model: Plant, x0: np.ndarray, ident: str) -> tuple[str, str]:
-    variables = _variables(model, x0)
+def _model_description(model: Plant, variables: list[_Variable], ident: str
+                       ) -> tuple[str, str]:
+    """The modelDescription.xml text and its GUID (a hash of the text without date)."""
     nx, nu = model.nstates, model.ninputs
     root = ET.Element("fmiModelDescription", {
         "fmiVersion": "2.0",
@@ -491,8 +493,10 @@ def _version() -> str:
         return "unknown"
 
 
-def _model_header(model: Plant, x0: np.ndarray, guid: str, ident: str, sizes: dict) -> str:
-    variables = _variables(model, x0)
+def _model_header(model: Plant, variables: list[_Variable], guid: str, ident: str,
+                  sizes: dict) -> str:
+    """model.h: sizes, value-reference layout, start values, ranges, names, scales, the
+    domain and the RODAS3 coefficients, for fmu2.c."""
     nx, nu, ny, npar = model.nstates, model.ninputs, model.noutputs, model.params.vector().size
     held = model.held_states
     lines = [
