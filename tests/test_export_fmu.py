@@ -318,3 +318,33 @@ def test_initialization_far_from_the_exported_point_matches_trim(fmus):
     op = trim(plant, fix={"pump_speed": 0.0})
     np.testing.assert_allclose(x / plant.state_scales(), op.states / plant.state_scales(),
                                rtol=0, atol=1e-7)
+
+
+def test_a_held_state_set_before_initialization_is_kept(fmus):
+    """The EHSA piston (held for the nominal state) starts where it is set, the other
+    states steady there by Python's right-hand side."""
+    plant = plants.load("igv")
+    names = [f"states.{n}" for n in plant.state_names]
+    moved = fmpy.simulate_fmu(str(fmus["igv"]), stop_time=1e-4, fmi_type="ModelExchange",
+                              start_values={"states.piston_position": 0.02}, output=names)
+    x = np.array([moved[0][n] for n in names])
+    held = plant.state_index("piston_position")
+    assert x[held] == 0.02
+    residual = plant.rhs(x) / plant.state_scales()
+    assert np.max(np.abs(np.delete(residual, held))) < 1e-9
+
+
+def test_the_sources_in_the_fmu_rebuild_it(fmus, tmp_path):
+    import ctypes
+    import subprocess
+
+    with zipfile.ZipFile(fmus["igv"]) as z:
+        z.extractall(tmp_path)
+    src = tmp_path / "sources"
+    library = tmp_path / "rebuilt.so"
+    subprocess.run([shutil.which("gcc") or shutil.which("cc"), "-O1", "-shared", "-fPIC",
+                    "-o", str(library), str(src / "fmu2.c"), str(src / "model_casadi.c"),
+                    "-lm"], check=True, capture_output=True)
+    lib = ctypes.CDLL(str(library))
+    lib.fmi2GetVersion.restype = ctypes.c_char_p
+    assert lib.fmi2GetVersion() == b"2.0"
