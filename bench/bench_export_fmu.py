@@ -7,7 +7,7 @@ cache), and the wall time of the same current (fuel-flow) step simulated by
 - FMPy's Model Exchange loop with its CVODE (the FMU's compiled C for f and h; FMPy's
   CVODE forms its Jacobian by finite differences and runs its loop in Python),
 - FMPy calling the FMU's Co-Simulation interface (the embedded fixed-step RODAS3 in C,
-  100 us steps, one communication point every output interval),
+  100 us steps, the engine 1 ms, one communication point every output interval),
 
 at the same relative tolerance (1e-6, the default of ``plant.simulate``), with the
 largest relative output difference of each FMU run (see tests/test_export_fmu.py for
