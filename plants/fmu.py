@@ -234,6 +234,7 @@ def _casadi_object(cc: str, source: str, build: Path) -> Path:
     # -DCASADI_SYMBOL_EXPORT= : the generated functions stay private to the FMU's library
     _run([cc, *FMU_COMPILE_FLAGS, "-DCASADI_SYMBOL_EXPORT=", "-c", "-o", str(out),
           str(build / "model_casadi.c")], "the plant's generated C")
+    tmp = None
     try:
         folder.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=".fmu-", suffix=".o")
@@ -241,6 +242,8 @@ def _casadi_object(cc: str, source: str, build: Path) -> Path:
             fh.write(out.read_bytes())
         os.replace(tmp, cached)
     except OSError:
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
         return out  # an unwritable cache costs time, not the export
     return cached
 
