@@ -39,7 +39,8 @@ pytestmark = [
 ]
 
 #: the step of every match test: input, value after the step, duration [s]
-STEPS = {"igv": ("current", 0.35, 0.05), "fcu": ("current", 0.6, 0.02)}
+STEPS = {"igv": ("current", 0.35, 0.05), "pts": ("current", 0.35, 0.05),
+         "fcu": ("current", 0.6, 0.02)}
 RTOL = 1e-10      # both integrators, so that the match measures the FMU, not the solvers
 MATCH = 1e-6      # the relative match on a step
 
@@ -152,6 +153,13 @@ def test_igv_step_matches_simulate(igv_step):
     # the step moved the piston: the match is not of two constants
     y = result["outputs.spool_position"]
     assert np.ptp(y) > 10 * abs(y[0])
+
+
+def test_pts_step_matches_simulate(fmus):
+    plant = plants.load("pts")
+    result, python = _step("pts", plant, fmus["pts"], relative_tolerance=RTOL)
+    errors = _match_errors(plant, result, python)
+    assert max(errors.values()) < MATCH, sorted(errors.items(), key=lambda kv: -kv[1])[:3]
 
 
 def test_fcu_step_matches_simulate(fmus):
