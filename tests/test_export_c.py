@@ -12,7 +12,6 @@ CPU each.
 
 from __future__ import annotations
 
-import importlib.util
 import json
 
 import numpy as np
@@ -295,14 +294,28 @@ def test_cli_no_compiler_for_verify(tmp_path, monkeypatch, capsys):
     assert not (tmp_path / "o").exists()
 
 
-@pytest.mark.skipif(importlib.util.find_spec("plants.fmu") is not None,
-                    reason="the FMU export is present (its own tests cover it)")
-def test_cli_fmu_without_the_fmu_module(tmp_path, capsys):
+def test_cli_fmu_export_writes_a_valid_fmu_and_refuses_bad_targets(tmp_path, capsys):
+    # the command's FMU form end to end (plants.fmu.write_fmu; tests/test_export_fmu.py
+    # checks the FMU's numbers)
+    from fmpy import read_model_description
+
     from turboctl.cli import main
 
-    assert main(["export", "--plant", "igv", "--fmu", str(tmp_path / "igv.fmu")]) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and "plants.fmu" in err
+    fmu = tmp_path / "igv.fmu"
+    assert main(["export", "--plant", "igv", "--fmu", str(fmu),
+                 "--set", "bulk_modulus=10000 bar"]) == 0
+    md = read_model_description(str(fmu), validate=True)
+    assert md.modelExchange is not None and md.coSimulation is not None
+    assert any(v.name == "outputs.piston_position" for v in md.modelVariables)
+    capsys.readouterr()
+    for argv, culprit in ((["--plant", "nosuch", "--fmu", str(tmp_path / "x.fmu")], "nosuch"),
+                          (["--plant", "igv", "--fmu", str(tmp_path / "x.zip")], ".fmu"),
+                          (["--plant", "igv", "--fmu", str(tmp_path / "x.fmu"),
+                            "--set", "no_such_parameter=1"], "no_such_parameter")):
+        assert main(["export", *argv]) == 2, argv
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1 and culprit in err, err
+    assert not (tmp_path / "x.fmu").exists() and not (tmp_path / "x.zip").exists()
 
 
 
