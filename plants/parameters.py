@@ -263,7 +263,8 @@ class ParameterSet:
         for s in cls.specs():
             if s.name == name:
                 return s
-        raise ParameterError(f"unknown parameter {name!r} for {cls.__name__}")
+        hint = did_you_mean(name, cls.names())
+        raise ParameterError(f"unknown parameter {name!r} for {cls.__name__}{hint}")
 
     # --------------------------------------------------------------------- loading
     @classmethod
