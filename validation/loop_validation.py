@@ -19,6 +19,7 @@ import math
 import warnings
 
 import control
+import matplotlib
 import numpy as np
 
 from design import build_loop
@@ -30,6 +31,12 @@ from design.registry import loop_definition, loop_definitions
 from design.scheduling import gain_curves
 
 from .closed_loop import compare_step, simulate_sampled_loop, step_metrics
+from .loop_figures import (
+    loop_frequency_figures,
+    metric_table_rows,
+    operating_point_rows,
+    spec_checks,
+)
 from .results import (
     Check,
     Curve,
@@ -40,6 +47,10 @@ from .results import (
     check_true,
     guarded,
 )
+
+#: line styles and markers that keep coinciding curves distinguishable in print
+_STYLES = ("-", "--", ":", "-.")
+_MARKERS = ("o", "s", "^", "v", "D")
 
 __all__ = ["validate_loop", "loop_sections", "scheduled_points", "validated_loops"]
 
@@ -125,7 +136,7 @@ def validate_loop(name: str, quick: bool = False, progress=None, *, schedule=Non
     section = Section(f"loop_{name}", f"Loop {name.upper()}: {definition.title}",
                       definition.description)
     section.subsections.append(_design_section(name, nominal))
-    section.subsections.append(_schedule_section(name, gs, gain_curves(gs)))
+    section.subsections.append(_schedule_section(name, gs, gain_curves(gs), nominal))
 
     # small steps at grid points and midpoints, both directions
     duration = cases.step_duration
@@ -148,9 +159,8 @@ def validate_loop(name: str, quick: bool = False, progress=None, *, schedule=Non
                      "overshoot_lin_pct": up.linear["overshoot_pct"],
                      "overshoot_up_pct": up.nonlinear["overshoot_pct"],
                      "overshoot_down_pct": down.nonlinear["overshoot_pct"]})
-        if kind == "grid" and len(overlays) < 4:
-            overlays[label] = (up.time, up.linear_response - up.linear_response[0],
-                               up.nonlinear_response - up.nonlinear_response[0])
+        overlays[label] = (up.time, up.linear_response - up.linear_response[0],
+                           up.nonlinear_response - up.nonlinear_response[0])
         if progress:
             progress(f"{name} {label}")
     steps = Section(f"loop_{name}_steps", "Small steps: nonlinear against linear",
@@ -163,7 +173,9 @@ def validate_loop(name: str, quick: bool = False, progress=None, *, schedule=Non
                     checks=step_checks,
                     tables=[Table("Step metrics", list(rows[0]), rows)])
     steps.figures.append(FigureSpec(f"{name}_step_overlay", "Linear (dashed) and nonlinear "
-                                    "(solid) closed-loop steps at grid points",
+                                    f"(solid) closed-loop steps at all {len(overlays)} points "
+                                    "(grid points and cell midpoints), upward step; where "
+                                    "the two coincide the dashed line lies on the solid one",
                                     _overlay_drawer(overlays, name)))
     steps.curves.append(_overlay_curve(f"{name}_step_overlay", overlays))
     section.subsections.append(steps)
@@ -196,15 +208,19 @@ def _overlay_drawer(overlays, name):
     def draw(fig):
         ax = fig.add_subplot(111)
         scale = 1e3
+        n = len(overlays)
+        cmap = matplotlib.colormaps["tab20" if n > 10 else "tab10"]
         for k, (label, (t, lin, nl)) in enumerate(overlays.items()):
-            color = f"C{k}"
-            ax.plot(t * 1e3, nl * scale, color=color, label=label)
-            ax.plot(t * 1e3, lin * scale, "--", color=color)
-        ax.set_xlabel("time [ms]")
+            color = cmap(k % cmap.N)
+            ax.plot(t * 1e3, nl * scale, color=color, lw=1.8, label=label)
+            ax.plot(t * 1e3, lin * scale, "--", color=color, lw=1.2, dashes=(4, 3))
+        ax.set_xlabel("time after the step [ms]")
         ax.set_ylabel("position change [mm]")
-        ax.set_title(f"{name.upper()}: small steps, linear (dashed) vs nonlinear")
+        ax.set_title(f"{name.upper()}: small steps, nonlinear (solid) vs linear (dashed)")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize="small", ncol=2 if n > 6 else 1, loc="lower right")
+        if n > 6:
+            fig.set_size_inches(9.0, 6.0)
     return draw
 
 
@@ -220,53 +236,37 @@ def _overlay_curve(name, overlays) -> Curve:
 
 def _design_section(name: str, design) -> Section:
     """Nominal design: spec table, operating point, Bode/Nyquist/poles-zeros."""
-    m = design.metrics
-    checks = [Check(f"spec {row.name}: {row.kind} {row.required:g} {row.unit}", row.met,
-                    float(row.achieved), float(row.required), row.unit, row.kind)
-              for row in design.table]
-    op_rows = [{"variable": k, "value": float(v)} for k, v in design.loop.operating_point.items()]
-    metric_rows = [{"metric": k, "value": float(v)} for k, v in m.items()
-                   if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    m = dict(design.metrics)
+    definition = _definition(name)
+    point = {k: v for k, v in design.loop.operating_point.items()
+             if k in definition.variable_names}
+    label = f"nominal {_point_text(name, point)}" if point else "nominal"
+    checks = spec_checks(label, design.table)
+    plant = definition.load_plant()
+    op_rows = operating_point_rows(definition, plant, design.loop.operating_point)
+    L = design.loop.loop_transfer(discrete=True)
+    w = np.logspace(0, math.log10(math.pi / design.loop.ecu.sample_time) - 1e-3, 400)
+    resp = L(np.exp(1j * w * design.loop.ecu.sample_time))
+    resp = np.asarray(resp).ravel()
+    # peak sensitivities on the dense grid: Ms = max |1/(1+L)|, Mt = max |L/(1+L)|
+    m["peak_sensitivity"] = float(np.max(np.abs(1.0 / (1.0 + resp))))
+    m["peak_complementary_sensitivity"] = float(np.max(np.abs(resp / (1.0 + resp))))
+    metric_rows = metric_table_rows(m, getattr(design, "metric_null_reasons", {}))
     sec = Section(f"loop_{name}_design", "Nominal design: specs, margins, operating point",
                   f"Controller: {design.controller.describe()}. Discrete loop at "
                   f"{1 / design.loop.ecu.sample_time:g} Hz with "
                   f"{design.loop.ecu.delay_samples}-sample delay, LVDT filter "
                   f"{design.loop.sensor.filter_cutoff / (2 * math.pi):.0f} Hz.",
                   checks=checks,
-                  tables=[Table("Operating point", ["variable", "value"], op_rows),
-                          Table("Achieved metrics (discrete loop)", ["metric", "value"],
-                                metric_rows)])
-    L = design.loop.loop_transfer(discrete=True)
-    w = np.logspace(0, math.log10(math.pi / design.loop.ecu.sample_time) - 1e-3, 400)
-    resp = L(np.exp(1j * w * design.loop.ecu.sample_time))
-    resp = np.asarray(resp).ravel()
+                  tables=[Table("Operating point", ["variable", "value", "unit"], op_rows),
+                          Table("Achieved metrics (discrete loop)",
+                                ["metric", "value", "unit", "note"], metric_rows)])
     mag_db, phase = 20 * np.log10(np.abs(resp)), np.unwrap(np.angle(resp)) * 180 / np.pi
     sec.curves.append(Curve(f"{name}_loop_bode", "frequency_hz", w / (2 * np.pi),
                             {"magnitude_db": mag_db, "phase_deg": phase}))
-    pm, gm = m.get("phase_margin_deg", float("nan")), m.get("gain_margin_db", float("nan"))
-
-    def bode(fig):
-        a1 = fig.add_subplot(211)
-        a2 = fig.add_subplot(212, sharex=a1)
-        control.bode_plot(control.frequency_response(L, w), ax=np.array([[a1], [a2]]),
-                          Hz=True, dB=True, deg=True, display_margins=True)
-        a1.set_ylabel("|L| [dB]")
-        a1.set_title(f"{name.upper()} loop transfer (discrete): PM {pm:.1f} deg, "
-                     f"GM {gm:.1f} dB")
-        a2.set_ylabel("phase [deg]")
-        a2.set_xlabel("frequency [Hz]")
-
-    def nyquist(fig):
-        ax = fig.add_subplot(111)
-        with warnings.catch_warnings():
-            # its encirclement count on a truncated contour is no check here: stability
-            # is judged on the discrete closed-loop poles
-            warnings.simplefilter("ignore", UserWarning)
-            control.nyquist_plot(L, omega=w, ax=ax, unit_circle=True)
-        ax.set_xlim(-3, 3)
-        ax.set_ylim(-3, 3)
-        ax.set_aspect("equal")
-        ax.set_title(f"{name.upper()} Nyquist (discrete loop)")
+    sec.curves.append(Curve(f"{name}_loop_nyquist", "frequency_hz", w / (2 * np.pi),
+                            {"real": resp.real, "imag": resp.imag}))
+    sec.figures += loop_frequency_figures(name, w / (2 * np.pi), resp, m)
 
     plant = design.loop.plant
     poles = np.linalg.eigvals(plant.A) if plant.nstates else np.array([])
@@ -276,8 +276,20 @@ def _design_section(name: str, design) -> Section:
     pz_rows = [{"kind": "plant pole", "real": float(p.real), "imag": float(p.imag)}
                for p in poles] + [{"kind": "plant zero", "real": float(z.real),
                                    "imag": float(z.imag)} for z in np.atleast_1d(zeros)]
-    sec.tables.append(Table("Linear plant poles and zeros (rad/s)", ["kind", "real", "imag"],
-                            pz_rows))
+    sec.tables.append(Table("Linear plant poles and zeros", ["kind", "real [rad/s]",
+                                                             "imag [rad/s]"],
+                            [{"kind": r["kind"], "real [rad/s]": r["real"],
+                              "imag [rad/s]": r["imag"]} for r in pz_rows]))
+    cl_rows = [{"kind": "closed-loop pole (Pade ECU)", "real": float(p.real),
+                "imag": float(p.imag)} for p in np.atleast_1d(cl_poles)]
+    sec.curves.append(Curve(f"{name}_poles_zeros", "index",
+                            np.arange(len(pz_rows) + len(cl_rows), dtype=float),
+                            {"kind_0_pole_1_zero_2_closed_loop_pole": np.array(
+                                [0.0 if r["kind"] == "plant pole" else 1.0 if
+                                 r["kind"] == "plant zero" else 2.0
+                                 for r in pz_rows + cl_rows]),
+                             "real_rad_s": np.array([r["real"] for r in pz_rows + cl_rows]),
+                             "imag_rad_s": np.array([r["imag"] for r in pz_rows + cl_rows])}))
 
     def pzmap(fig):
         ax = fig.add_subplot(111)
@@ -286,27 +298,69 @@ def _design_section(name: str, design) -> Section:
         ax.plot(z.real, z.imag, "o", mfc="none", label="plant zeros")
         ax.plot(cl_poles.real, cl_poles.imag, "+", label="closed-loop poles (Pade ECU)")
         ax.set_xscale("symlog", linthresh=10)
-        ax.set_xlabel("real [rad/s]")
-        ax.set_ylabel("imag [rad/s]")
-        ax.set_title(f"{name.upper()} poles and zeros")
+        ax.set_yscale("symlog", linthresh=10)
+        ax.set_xlabel("real part [rad/s] (symmetric log scale)")
+        ax.set_ylabel("imaginary part [rad/s]")
+        ax.set_title(f"{name.upper()} loop: plant poles and zeros, closed-loop poles")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend()
 
-    sec.figures += [FigureSpec(f"{name}_bode", "Bode of the loop transfer with margins", bode),
-                    FigureSpec(f"{name}_nyquist", "Nyquist of the loop transfer", nyquist),
-                    FigureSpec(f"{name}_pzmap", "Poles and zeros", pzmap)]
+    sec.figures.append(FigureSpec(f"{name}_pzmap", "Poles and zeros of the linear plant "
+                                  "(x, o) and of the closed loop with the Pade model of the "
+                                  "ECU (+), in rad/s", pzmap))
     return sec
 
 
-def _schedule_section(name: str, gs, curves: dict) -> Section:
+def _grid_points(gs):
+    """``(index, point)`` of every schedule grid point."""
+    for idx in itertools.product(*[range(len(a)) for a in gs.axes]):
+        yield idx, {v: float(gs.axes[i][idx[i]]) for i, v in enumerate(gs.variables)}
+
+
+def _controller_rows(name: str, gs, nominal) -> list[dict]:
+    """The controllers the ECU runs: gains, operating current and the discrete
+    coefficients (``C(z) = num(z) / den(z)``, highest power first) at every grid point
+    (the schedule artifact's content)."""
+    from design.ecu_law import discretize
+
+    ecu = nominal.loop.ecu
+    dt, method = ecu.sample_time, ecu.discretization
+    rows = []
+    for idx, point in _grid_points(gs):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ctrl = gs.controller_at(point, warn=False)
+        num, den = ctrl.tf_coefficients()
+        numd, dend = discretize([ctrl.sign * c for c in num], den, dt, method)
+        row = {"grid point": _point_text(name, point)}
+        for k, g in gs.gains.items():
+            unit = ctrl.to_dict().get("gain_units", {}).get(k) or ""
+            row[f"{k} [{unit}]" if unit else k] = float(g[idx])
+        row["operating current [A]"] = float(gs.bias[idx])
+        row["C(z) numerator"] = " ".join(f"{c:.6g}" for c in numd)
+        row["C(z) denominator"] = " ".join(f"{c:.6g}" for c in dend)
+        row["sample time [ms]"] = dt * 1e3
+        row["discretization"] = method
+        rows.append(row)
+    return rows
+
+
+def _schedule_section(name: str, gs, curves: dict, nominal=None) -> Section:
     smooth = gs.smoothness()
     checks = [check_true(f"schedule {name}: specs met at every grid point", gs.all_met,
                          f"{int(np.sum(gs.met))}/{gs.met.size} points")]
+    for idx, point in _grid_points(gs):   # each grid point's specs, for the envelope
+        checks += spec_checks(f"grid {_point_text(name, point)}", gs.tables[idx])
     checks += [check_le(f"schedule {name}: smoothness of {k} (largest neighbour change)", v,
                         gs.smoothness_limit, "-") for k, v in smooth.items()]
     sec = Section(f"loop_{name}_schedule", "Gain schedule",
                   f"{gs.structure.upper()} gains over {', '.join(gs.variables)}; linear "
                   f"interpolation, clamped outside the grid.", checks=checks)
+    if nominal is not None:
+        rows = _controller_rows(name, gs, nominal)
+        sec.tables.append(Table("The controllers the ECU runs at the grid points (the "
+                                "schedule artifact: 'turboctl schedule --json')",
+                                list(rows[0]), rows))
     for gain, c in curves.items():
         columns = {label: y for label, _x, y in c["lines"]}
         x = c["lines"][0][1]
@@ -317,15 +371,20 @@ def _schedule_section(name: str, gs, curves: dict) -> Section:
         n = len(curves)
         for k, (gain, c) in enumerate(curves.items()):
             ax = fig.add_subplot(1, n, k + 1)
-            for label, x, y in c["lines"]:
-                ax.plot(x, y, "o-", label=label)
+            for j, (label, x, y) in enumerate(c["lines"]):
+                ax.plot(x, y, ls=_STYLES[j % len(_STYLES)], marker=_MARKERS[j % len(_MARKERS)],
+                        label=label)
             ax.set_xlabel(c["xlabel"])
             ax.set_ylabel(f"{gain} [{c['unit']}]")
             ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=6)
+            ax.legend()
         fig.suptitle(f"{name.upper()} gain schedule")
+        if n > 1:
+            fig.set_size_inches(5.0 * n, 4.6)
 
-    sec.figures.append(FigureSpec(f"{name}_schedule", "Scheduled gains", draw))
+    sec.figures.append(FigureSpec(f"{name}_schedule", "Scheduled gains against the "
+                                  "scheduling variables (one line per value of the other)",
+                                  draw))
     return sec
 
 
@@ -372,9 +431,16 @@ def _large_signal_section(name: str, gs, quick: bool) -> Section:
                             {f"{loop.output}_m": y, "current_A": i,
                              f"{loop.output}_no_antiwindup_m":
                                  runs["none"].outputs[loop.output]}))
-    sec.figures.append(FigureSpec(f"{name}_full_move", "Full move with current saturation",
-                                  _two_axes(r.time, {"anti-windup": y, "none": runs["none"]
-                                                     .outputs[loop.output]}, i, name)))
+    y_none = runs["none"].outputs[loop.output]
+    same = bool(np.max(np.abs(y - y_none)) <= 1e-3 * max(abs(target - y0), 1e-12))
+    sec.figures.append(FigureSpec(
+        f"{name}_full_move", "Full move with current saturation, with back-calculation "
+        "anti-windup (solid) and without (dashed)" + (
+            ": the two curves coincide (within 0.1 % of the move) because the controller "
+            "has no integrator to wind up while the current is saturated"
+            if same else ""),
+        _two_axes(r.time, {"with anti-windup (back calculation)": y,
+                           "without anti-windup": y_none}, i, name)))
     curves: dict[str, tuple] = {}
     for case in cases.disturbances:
         sec.checks += _disturbance_checks(name, definition, gs, case, curves)
@@ -426,16 +492,17 @@ def _disturbance_checks(name, definition, gs, case, curves) -> list[Check]:
 def _two_axes(t, ys: dict, current, name):
     def draw(fig):
         a1 = fig.add_subplot(211)
-        for label, y in ys.items():
-            a1.plot(t, y * 1e3, label=label)
+        for k, (label, y) in enumerate(ys.items()):
+            a1.plot(t * 1e3, y * 1e3, ls=_STYLES[k % len(_STYLES)], lw=2.2 - 0.6 * k,
+                    color=f"C{k}", label=label)
         a1.set_ylabel("position [mm]")
-        a1.set_title(f"{name.upper()}: full move")
+        a1.set_title(f"{name.upper()}: full move, current saturating")
         a1.grid(True, alpha=0.3)
-        a1.legend(fontsize=7)
+        a1.legend()
         a2 = fig.add_subplot(212, sharex=a1)
-        a2.plot(t, current)
-        a2.set_ylabel("current [A]")
-        a2.set_xlabel("time [s]")
+        a2.plot(t * 1e3, current, "C0-", label="current command (with anti-windup)")
+        a2.set_ylabel("solenoid current [A]")
+        a2.set_xlabel("time [ms]")
         a2.grid(True, alpha=0.3)
     return draw
 

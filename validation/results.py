@@ -29,6 +29,22 @@ class Check:
     unit: str
     relation: str = ""
     detail: str = ""
+    reason: str = ""   # why ``value`` is None (see :attr:`value_reason`)
+
+    @property
+    def value_reason(self) -> str:
+        """Why the check has no value ("" when it has one): the reason given, else a
+        yes/no check's nature, else the failure its detail names."""
+        if self.value is not None and math.isfinite(float(self.value)):
+            return ""
+        if self.reason:
+            return self.reason
+        if self.value is not None:
+            return _nonfinite_reason(self.value)
+        if self.relation == "is true":
+            return ("a yes/no check: the condition holds" if self.passed
+                    else "a yes/no check: the condition does not hold")
+        return f"not computed: {self.detail}" if self.detail else "not computed"
 
     def as_dict(self) -> dict:
         def clean(v):
@@ -36,9 +52,23 @@ class Check:
                 return float(v) if math.isfinite(v) else None
             return v
 
-        return {"name": self.name, "passed": bool(self.passed), "value": clean(self.value),
-                "limit": clean(self.limit), "unit": self.unit, "relation": self.relation,
-                "detail": self.detail}
+        out = {"name": self.name, "passed": bool(self.passed), "value": clean(self.value),
+               "limit": clean(self.limit), "unit": self.unit, "relation": self.relation,
+               "detail": self.detail}
+        if out["value"] is None:
+            out["reason"] = self.value_reason
+        return out
+
+
+def _nonfinite_reason(value) -> str:
+    """The reason a non-finite value is reported without a number."""
+    if value is None:
+        return "no value computed"
+    v = float(value)
+    if math.isnan(v):
+        return "the value is not a number (nan): the quantity could not be evaluated"
+    return (f"the value is {'+' if v > 0 else '-'}inf: unbounded, or a time whose event "
+            f"never came within the run")
 
 
 def _finite(value) -> bool:
@@ -48,20 +78,22 @@ def _finite(value) -> bool:
 def check_le(name: str, value: float, limit: float, unit: str = "", detail: str = "") -> Check:
     """Passes when ``value <= limit`` (a NaN value fails)."""
     ok = _finite(value) and float(value) <= limit
-    return Check(name, ok, float(value) if _finite(value) else None, limit, unit, "<=", detail)
+    return Check(name, ok, float(value) if _finite(value) else None, limit, unit, "<=", detail,
+                 "" if _finite(value) else _nonfinite_reason(value))
 
 
 def check_ge(name: str, value: float, limit: float, unit: str = "", detail: str = "") -> Check:
     """Passes when ``value >= limit`` (a NaN value fails)."""
     ok = _finite(value) and float(value) >= limit
-    return Check(name, ok, float(value) if _finite(value) else None, limit, unit, ">=", detail)
+    return Check(name, ok, float(value) if _finite(value) else None, limit, unit, ">=", detail,
+                 "" if _finite(value) else _nonfinite_reason(value))
 
 
 def check_between(name: str, value: float, low: float, high: float, unit: str = "",
                   detail: str = "") -> Check:
     ok = _finite(value) and low <= float(value) <= high
     return Check(name, ok, float(value) if _finite(value) else None, f"[{low:g}, {high:g}]",
-                 unit, "in", detail)
+                 unit, "in", detail, "" if _finite(value) else _nonfinite_reason(value))
 
 
 def check_true(name: str, condition: bool, detail: str = "") -> Check:
