@@ -20,11 +20,11 @@ import os
 import re
 from pathlib import Path
 
-from plants.units import format_value
 from validation.files import atomic_folder, check_output_folder, folder_files
 from validation.results import Check, Section
 
 from .common import dump_json, provenance, stamp_comment
+from .report_html import CSS, checks_table, data_table, provenance_block, requirements_table
 
 # Heavy imports (linearize, design, validation's studies, python-control, scipy,
 # matplotlib) stay inside the functions that use them: `turboctl --help` loads every
@@ -38,18 +38,6 @@ REPORT_FORMAT = "turboctl-report/1"
 #: The marker rule, as the refusal message states it.
 REPORT_MARKER = f'summary.json with "format": "{REPORT_FORMAT}" listing every file'
 
-CSS = """
-body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;
-color:#222}
-h1{border-bottom:2px solid #444} h2{border-bottom:1px solid #aaa;margin-top:2em}
-table{border-collapse:collapse;margin:0.8em 0;font-size:0.9em}
-td,th{border:1px solid #ccc;padding:3px 8px;text-align:left} th{background:#f0f0f0}
-.pass{color:#0a6e0a;font-weight:bold} .fail{color:#b00000;font-weight:bold}
-figure{margin:1em 0} figcaption{font-size:0.9em;color:#555}
-img{max-width:100%} .summary td{font-size:1em}
-"""
-
-
 def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_") or "x"
 
@@ -60,18 +48,21 @@ def _figure_png(spec) -> str:
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    if spec.figure is not None:
-        fig = spec.figure
-    else:
-        fig = Figure(figsize=(7.5, 4.2))
-        spec.draw(fig)
-        rows = max((ax.get_subplotspec().get_geometry()[0] for ax in fig.axes
-                    if ax.get_subplotspec() is not None), default=1)
-        if rows > 2:  # stacked panels get room to read
-            fig.set_size_inches(7.5, 1.5 * rows + 1.0)
-        fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
+    from .report_figures import DPI, FIGSIZE, PANEL_HEIGHT, figure_style
+
+    with figure_style():
+        if spec.figure is not None:
+            fig = spec.figure
+        else:
+            fig = Figure(figsize=FIGSIZE)
+            spec.draw(fig)
+            rows = max((ax.get_subplotspec().get_geometry()[0] for ax in fig.axes
+                        if ax.get_subplotspec() is not None), default=1)
+            if rows > 2:  # stacked panels get room to read
+                fig.set_size_inches(fig.get_size_inches()[0], PANEL_HEIGHT * rows + 1.0)
+            fig.tight_layout()
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=DPI)
     if spec.figure is not None:
         import matplotlib.pyplot as plt
 
@@ -79,49 +70,23 @@ def _figure_png(spec) -> str:
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def _value(check: Check) -> str:
-    if check.value is None:
-        return ""
-    return format_value(check.value, 4)
-
-
-def _checks_table(checks: list[Check]) -> str:
-    if not checks:
-        return ""
-    rows = ["<table class='checks'><tr><th>check</th><th>result</th><th>value</th>"
-            "<th>limit</th><th>unit</th><th>detail</th></tr>"]
-    for c in checks:
-        cls, word = ("pass", "pass") if c.passed else ("fail", "FAIL")
-        limit = "" if c.limit is None else f"{c.relation} {c.limit}"
-        rows.append(f"<tr><td>{html.escape(c.name)}</td><td class='{cls}'>{word}</td>"
-                    f"<td>{_value(c)}</td><td>{html.escape(str(limit))}</td>"
-                    f"<td>{html.escape(c.unit)}</td><td>{html.escape(c.detail)}</td></tr>")
-    rows.append("</table>")
-    return "\n".join(rows)
+def _checks_table(checks: list[Check], ids: dict | None = None) -> str:
+    return checks_table(checks, ids)
 
 
 def _table(table) -> str:
-    head = "".join(f"<th>{html.escape(str(c))}</th>" for c in table.columns)
-    body = []
-    for row in table.rows:
-        cells = []
-        for c in table.columns:
-            v = row.get(c, "")
-            text = format_value(v, 5) if isinstance(v, float) else str(v)
-            cells.append(f"<td>{html.escape(text)}</td>")
-        body.append("<tr>" + "".join(cells) + "</tr>")
-    return (f"<h4>{html.escape(table.title)}</h4><table class='data'><tr>{head}</tr>"
-            + "".join(body) + "</table>")
+    return data_table(table)
 
 
-def _section_html(section: Section, level: int = 2, progress=None) -> str:
+def _section_html(section: Section, level: int = 2, progress=None,
+                  ids: dict | None = None) -> str:
     status = "pass" if section.passed else "fail"
     parts = [f"<section id='{_slug(section.key)}' data-section='{_slug(section.key)}'>",
              f"<h{level}>{html.escape(section.title)} "
              f"<span class='{status}'>[{'pass' if section.passed else 'FAIL'}]</span></h{level}>"]
     if section.text:
         parts.append(f"<p>{html.escape(section.text)}</p>")
-    parts.append(_checks_table(section.checks))
+    parts.append(_checks_table(section.checks, ids))
     for table in section.tables:
         parts.append(_table(table))
     for spec in section.figures:
@@ -132,14 +97,17 @@ def _section_html(section: Section, level: int = 2, progress=None) -> str:
         if progress:
             progress(f"figure {spec.name}")
     for sub in section.subsections:
-        parts.append(_section_html(sub, min(level + 1, 5), progress))
+        parts.append(_section_html(sub, min(level + 1, 5), progress, ids))
     parts.append("</section>")
     return "\n".join(parts)
 
 
 def summary(sections: list[Section]) -> dict:
-    """``summary.json``: every check as ``{name, passed, value, limit, unit}``, grouped by
-    section (loop or study)."""
+    """``summary.json``: every check as ``{name, passed, value, limit, unit}`` (a check
+    without a value also has its ``reason``), grouped by section (loop or study), and the
+    requirements (:mod:`validation.requirements`) with their worst check."""
+    from validation.requirements import requirements
+
     groups = {}
     for s in sections:
         groups[s.key] = {"title": s.title, "passed": s.passed,
@@ -149,12 +117,17 @@ def summary(sections: list[Section]) -> dict:
             "passed": all(c.passed for c in checks),
             "n_checks": len(checks),
             "n_failed": sum(not c.passed for c in checks),
-            "groups": groups}
+            "groups": groups,
+            "requirements": [r.as_dict() for r in requirements(sections)]}
 
 
 def render_report(sections: list[Section], title: str, progress=None,
                   stamp: dict | None = None) -> str:
+    from validation.requirements import requirements
+
     summ = summary(sections)
+    reqs = requirements(sections)
+    ids = {id(c): r.id for r in reqs for c, _k, _t in r.checks}
     rows = []
     for s in sections:
         checks = s.all_checks()
@@ -165,15 +138,28 @@ def render_report(sections: list[Section], title: str, progress=None,
                     f"<td>{html.escape('; '.join(failed))}</td></tr>")
     verdict = ("all checks passed" if summ["passed"]
                else f"{summ['n_failed']} of {summ['n_checks']} checks failed")
+    n_req_failed = sum(not r.passed for r in reqs)
     body = [f"<h1>{html.escape(title)}</h1>",
             f"<p>Generated {summ['generated']} by turboctl{_stamp_text(stamp)}.</p>",
             f"<section id='summary' data-section='summary'><h2>Summary: "
             f"<span class='{'pass' if summ['passed'] else 'fail'}'>{verdict}</span></h2>",
-            "<table class='summary'><tr><th>section</th><th>checks</th><th>failed</th></tr>",
-            *rows, "</table></section>"]
+            f"<p>{len(reqs) - n_req_failed} of {len(reqs)} requirements met. Each "
+            "requirement's worst value is that of its worst check over the envelope (every "
+            "grid point, day and case); its ID links to the section holding that check, "
+            "and each check row names its requirement.</p>",
+            ("<p class='fail'>Requirements not met: "
+             + ", ".join(f"<a href='#req-{html.escape(r.id)}'>{html.escape(r.id)}</a>"
+                         for r in reqs if not r.passed) + "</p>") if n_req_failed else "",
+            requirements_table(reqs),
+            "<h3>By section</h3>",
+            "<div class='scroll'><table class='summary'><thead><tr><th>section</th>"
+            "<th>checks</th><th>failed</th></tr></thead><tbody>",
+            *rows, "</tbody></table></div></section>",
+            provenance_block(stamp)]
     for s in sections:
-        body.append(_section_html(s, 2, progress))
-    return ("<!DOCTYPE html><html><head><meta charset='utf-8'>"
+        body.append(_section_html(s, 2, progress, ids))
+    return ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+            "<meta name='viewport' content='width=device-width, initial-scale=1'>"
             f"<title>{html.escape(title)}</title><style>{CSS}</style></head><body>"
             + "\n".join(body) + "</body></html>\n")
 
