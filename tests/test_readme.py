@@ -38,6 +38,7 @@ def test_readme_python_block_runs(index, tmp_path, monkeypatch, request):
 def test_first_lines_are_the_install_and_run_commands():
     lines = README.read_text().splitlines()
     assert lines[3].startswith("python3 -m pip install -e . && turboctl report")
-    assert lines[4] == "python3 -m pip install -e '.[test]' && python3 -m pytest -q"
+    assert lines[4].startswith("python3 -m pip install -e '.[test]' && python3 -m pytest -q")
+    assert "chromium" in lines[4]   # the browser test's Debian package, named
     ci = (README.parent / ".ci" / "run").read_text()
     assert "python3 -m pip install -e '.[test]'" in ci and "python3 -m pytest -q" in ci
