@@ -621,21 +621,28 @@ def _selected_fractions(sel) -> dict:
     return {label: float(np.mean(sel == k)) for k, label in enumerate(_LOOP_LABELS)}
 
 
-def _panels(t, panels, title):
-    """A figure of stacked panels: ``[(ylabel, {label: y}), ...]`` over ``t``."""
+def _panels(t, panels, title, xlabel: str = "time [s]"):
+    """A figure of stacked panels: ``[(ylabel, {label: (y, style)}), ...]`` over ``t``
+    (``xlabel`` names its quantity and unit). A panel whose label starts with
+    "selected" shows the limiter selection's loop index with the loops named on its
+    axis (a flat line reads as "this loop throughout")."""
     def draw(fig):
         axes = []
         for k, (ylabel, lines) in enumerate(panels):
             ax = fig.add_subplot(len(panels), 1, k + 1, sharex=axes[0] if axes else None)
             for label, (y, style) in lines.items():
                 ax.plot(t, y, style, label=label)
-            ax.set_ylabel(ylabel, fontsize=8)
+            if ylabel.startswith("selected"):
+                ax.set_yticks(range(len(_LOOP_LABELS)), list(_LOOP_LABELS))
+                ax.set_ylim(-0.4, len(_LOOP_LABELS) - 0.6)
+                ylabel = "selected loop"
+            ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
-            if len(lines) > 1:
-                ax.legend(fontsize=6, loc="best")
+            if len(lines) > 1 or ylabel == "selected loop":
+                ax.legend(loc="best", fontsize="small")
             axes.append(ax)
         axes[0].set_title(title)
-        axes[-1].set_xlabel("time [s]")
+        axes[-1].set_xlabel(xlabel)
     return draw
 
 
@@ -754,7 +761,7 @@ def load_acceptance(cl: ClosedLoopEngine | None = None, *, low: float = 0.5,
                                                                  "-")}),
         ("fuel [kg/h]", {"fuel flow": (y["fuel_flow"] * 3600, "-")}),
         ("power [kW]", {"shaft power": (y["shaft_power"] / 1e3, "-")}),
-        ("selected", {"0 gov, 1 TIT, 2 N_HP": (y["selected"], "-")}),
+        ("selected", {"selected loop": (y["selected"], "-")}),
     ], f"Load acceptance {pct} and back")))
     sec.result = {"droop_pct": droop, "overshoot_pct": over, "recovery_up_s": rec_up,
                   "recovery_down_s": rec_down, "tit_max": tit_max, "hp_max": hp_max,
@@ -946,9 +953,9 @@ def fuel_flow_effect(engine=None, *, step: float = 0.10, duration: float = 20.0,
         "Open-loop fuel flow steps +-10 % (constant load torque)")))
     zoom = t <= 0.05
     sec.figures.append(FigureSpec("engine_fuel_tit_zoom", "TIT in the first 50 ms", _panels(
-        t[zoom] * 1e3, [("TIT [K]", {"+": (p["tit"][zoom], "C0-"),
-                                     "-": (m["tit"][zoom], "C1-")})],
-        "TIT after the fuel steps (time in ms)")))
+        t[zoom] * 1e3, [("TIT [K]", {"fuel +10 %": (p["tit"][zoom], "C0-"),
+                                     "fuel -10 %": (m["tit"][zoom], "C1--")})],
+        "TIT in the first 50 ms after the fuel steps", xlabel="time after the step [ms]")))
     sec.result = rows
     return sec
 
@@ -1259,8 +1266,7 @@ def protection_transients(cl: ClosedLoopEngine | None = None, *, duration: float
             ("surge margin [%]", {"HPC": (100 * y["hpc_surge_margin"], "C0-"),
                                   "LPC": (100 * y["lpc_surge_margin"], "C1-")}),
             ("TIT [K]", {"TIT": (y["tit"], "-")}),
-            ("selected", {", ".join(f"{k} {v}" for k, v in enumerate(_LOOP_LABELS)):
-                          (y["selected"], "-")}),
+            ("selected", {"selected loop": (y["selected"], "-")}),
         ], f"Protection transient: {case}")))
     sec.result = {"rows": {r["case"]: r for r in rows}, "outputs": runs,
                   "lpc_kept_from": n_lpc}

@@ -218,7 +218,7 @@ def _afr_figure(ycol, ylabel, title):
         ax.set_ylabel(ylabel)
         ax.set_title(title)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize="small")
     return draw
 
 
@@ -283,7 +283,7 @@ def _operating_line_figure(study, fig):
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         if isinstance(col, tuple):
-            ax.legend(fontsize=7)
+            ax.legend(fontsize="small")
     fig.suptitle("Part-load operating line (PT at 3000 rpm output, IGV and PTS nominal)")
     fig.tight_layout()
 
@@ -542,9 +542,9 @@ def _ambient_figure(study, fig):
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         if k == 0:
-            ax.legend(fontsize=7)
+            ax.legend(fontsize="small")
     fig.suptitle("Operating line per day in corrected parameters (square: ground idle, "
-                 "star: maximum)", fontsize=9)
+                 "star: maximum)")
     fig.tight_layout()
 
 
@@ -775,7 +775,7 @@ def _governor_days_figure(study, fig):
     ax1.set_xlabel("corrected HP speed [rpm]")
     ax1.set_title("one table (ISA day); on a day the gains are times 1/sqrt(theta)",
                   fontsize=9)
-    ax1.legend(fontsize=7)
+    ax1.legend(fontsize="small")
     ax1.grid(True, alpha=0.3)
     for j, d in enumerate(study.days):
         rows = [r for r in study.table if r["day"] == d.name]
@@ -787,7 +787,7 @@ def _governor_days_figure(study, fig):
     ax2.axhline(60.0, color="r", ls=":", lw=1)
     ax2.axhline(20.0, color="r", ls=":", lw=1)
     ax2.set_xlabel("corrected HP speed [rpm]")
-    ax2.legend(fontsize=6, ncol=2)
+    ax2.legend(fontsize="small", ncol=2)
     ax2.grid(True, alpha=0.3)
     fig.tight_layout()
 

@@ -1027,11 +1027,13 @@ def _figure(model, results: list[dict], title: str, signals=_FIG_SIGNALS):
                     for loop, ls in zip(LOOPS, ("-", "--", ":")):
                         ax.plot(t, r[f"{loop}_current"], f"C{j}{ls}",
                                 label=f"{res['day']} {loop}" if j == 0 else None)
-            ax.set_ylabel(ylabel, fontsize=7)
+            ax.set_ylabel(ylabel)
             ax.grid(True, alpha=0.3)
             axes.append(ax)
-        axes[0].legend(fontsize=6, loc="best")
-        axes[0].set_title(title, fontsize=9)
+        for k, ax in enumerate(axes):   # every panel with several curves names them
+            if k == 0 or len(ax.get_legend_handles_labels()[0]) > 1:
+                ax.legend(fontsize="small", loc="best")
+        axes[0].set_title(title)
         axes[-1].set_xlabel("time [s]")
     return draw
 

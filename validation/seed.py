@@ -24,6 +24,13 @@ from .results import (
 __all__ = ["fig10", "fig13", "fig16", "fig17", "fig18_19", "SEED_FIGURES", "seed_sections"]
 
 
+# the seed figures' titles: the figure, the plant and the manoeuvre
+_T10 = "Fig 10: FCU metered flow after a 0 -> 0.4 A current step"
+_T13 = "Fig 13: IGV EHSA open loop, current steps from the null"
+_T17 = "Fig 17: IGV EHSA, 0.3 -> 0 A at 37 and 15 bar supply"
+_T18 = "Figs 18-19: IGV EHSA, steps 0.3 -> 0.1 A and 0.3 -> 0.7 A"
+
+
 def _ehsa_step(plant, current, duration, x0=None, n=1201):
     t = np.linspace(0.0, duration, n)
     r = plant.simulate(t, inputs={"current": current}, x0=x0)
@@ -39,7 +46,7 @@ def _line_figure(title, x_label, y_label, curve: Curve, scale=1.0, x_scale=1.0):
         ax.set_ylabel(y_label)
         ax.set_title(title)
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize="small")
     return draw
 
 
@@ -76,8 +83,8 @@ def fig13(quick: bool = False) -> Section:
                    checks=checks, curves=[curve],
                    figures=[FigureSpec("fig13", "Piston stroke after current steps from the "
                                        "null (0.3 A)", _line_figure(
-                                           "EHSA open loop (Fig 13)", "time [s]",
-                                           "stroke [mm]", plot, 1e3))])
+                                           _T13,
+                                           "time [s]", "piston stroke [mm]", plot, 1e3))])
 
 
 def fig16(quick: bool = False) -> Section:
@@ -104,7 +111,8 @@ def fig16(quick: bool = False) -> Section:
                    "Time to cover the half stroke from mid-stroke at 37 bar.",
                    checks=checks, curves=[curve],
                    figures=[FigureSpec("fig16", "Travel time against current",
-                                       _scatter("Fig 16: travel time", "current [A]",
+                                       _scatter("Fig 16: IGV EHSA travel time against the current",
+                                                "solenoid current [A]",
                                                 "time to 95 % of travel [s]", curve))])
 
 
@@ -147,7 +155,8 @@ def fig17(quick: bool = False) -> Section:
                    "pressures (piston held at mid-stroke, zero load).", checks=checks,
                    curves=[curve],
                    figures=[FigureSpec("fig17", "0.3 -> 0 A at two supply pressures",
-                                       _line_figure("Fig 17", "time [s]", "stroke [mm]",
+                                       _line_figure(_T17,
+                                                    "time [s]", "piston stroke [mm]",
                                                     Curve("", "", t, columns), 1e3))])
 
 
@@ -170,7 +179,8 @@ def fig18_19(quick: bool = False) -> Section:
                    "(deviation 8-16 %); `turboctl compare` does that for user data.",
                    checks=checks, curves=[curve],
                    figures=[FigureSpec("fig18_19", "Steps from the null",
-                                       _line_figure("Figs 18-19", "time [s]", "stroke [mm]",
+                                       _line_figure(_T18,
+                                                    "time [s]", "piston stroke [mm]",
                                                     Curve("", "", t, columns), 1e3))])
 
 
@@ -192,8 +202,10 @@ def fig10(quick: bool = False) -> Section:
                    "From the steady state at 0 A, nominal pump speed.", checks=checks,
                    curves=[curve],
                    figures=[FigureSpec("fig10", "Metered flow after the current step",
-                                       _line_figure("Fig 10", "time [ms]", "flow [L/min]",
-                                                    Curve("", "", t, {"metered": q}),
+                                       _line_figure(_T10,
+                                                    "time after the step [ms]",
+                                                    "metered flow [L/min]",
+                                                    Curve("", "", t, {"metered flow": q}),
                                                     6e4, 1e3))])
 
 
@@ -221,7 +233,29 @@ def _engine_study_section(key, fn) -> Section:
     result = fn()
     section = Section(key, getattr(result, "title", key), getattr(result, "text", ""))
     section.checks.extend(getattr(result, "checks", []))
+    curve = _table_curve(f"{key}_sweep", getattr(result, "table", None))
+    if curve is not None:
+        section.curves.append(curve)
     if hasattr(result, "figure"):
         section.figures.append(FigureSpec(key, getattr(result, "title", key),
                                           lambda fig, r=result: r.figure(fig)))
     return section
+
+
+def _table_curve(name: str, rows) -> Curve | None:
+    """A study's rows as a curve (its CSV): the air-fuel ratio (or the first numeric
+    column) as x, every other numeric column beside it, units from the headers."""
+    rows = list(rows or [])
+    if not rows:
+        return None
+    keys = [k for k in rows[0] if all(isinstance(r.get(k), (int, float))
+                                      and not isinstance(r.get(k), bool) for r in rows)]
+    if not keys:
+        return None
+    x = "air_fuel_ratio" if "air_fuel_ratio" in keys else keys[0]
+
+    def column(k):
+        return k.replace(" [", "_").replace("]", "").replace(" ", "_").replace("/", "_per_")
+
+    return Curve(name, column(x), np.array([float(r[x]) for r in rows]),
+                 {column(k): np.array([float(r[k]) for r in rows]) for k in keys if k != x})
