@@ -618,7 +618,9 @@ def test_summary_json_is_strict_and_stamped(tmp_path):
     out = write_report(sections, tmp_path / "rep")
     doc = _strict_loads((out / "summary.json").read_text())
     assert _no_nonfinite(doc) and doc["groups"]["x"]["checks"][0]["value"] is None
-    assert doc["nulls"] == {"/groups/x/checks/0/limit": "nan"}
+    # the requirement summary repeats its worst check's limit
+    assert doc["nulls"] == {"/groups/x/checks/0/limit": "nan",
+                            "/requirements/0/worst/limit": "nan"}
     assert set(doc["provenance"]) >= {"tool", "version", "command", "date", "files",
                                       "shipped_parameters"}
     assert "by turboctl" in (out / "index.html").read_text()

@@ -24,7 +24,14 @@ from validation.files import atomic_folder, check_output_folder, folder_files
 from validation.results import Check, Section
 
 from .common import dump_json, provenance, stamp_comment
-from .report_html import CSS, checks_table, data_table, provenance_block, requirements_table
+from .report_html import (
+    CSS,
+    checks_table,
+    data_table,
+    provenance_block,
+    requirements_table,
+    shipped_designs,
+)
 
 # Heavy imports (linearize, design, validation's studies, python-control, scipy,
 # matplotlib) stay inside the functions that use them: `turboctl --help` loads every
@@ -155,7 +162,7 @@ def render_report(sections: list[Section], title: str, progress=None,
             "<div class='scroll'><table class='summary'><thead><tr><th>section</th>"
             "<th>checks</th><th>failed</th></tr></thead><tbody>",
             *rows, "</tbody></table></div></section>",
-            provenance_block(stamp)]
+            provenance_block(stamp, shipped_designs() if stamp else None)]
     for s in sections:
         body.append(_section_html(s, 2, progress, ids))
     return ("<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"

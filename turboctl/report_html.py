@@ -10,11 +10,12 @@ from __future__ import annotations
 
 import html
 import re
+from pathlib import Path
 
 from plants.units import format_value
 
 __all__ = ["CSS", "human_header", "checks_table", "data_table", "requirements_table",
-           "provenance_block", "cell"]
+           "provenance_block", "shipped_designs", "cell"]
 
 CSS = """
 :root{--pass:#0a6e0a;--fail:#b00000;--rule:#ccc}
@@ -61,7 +62,8 @@ _WORDS = {
 #: unit suffixes of identifiers -> display unit
 _UNITS = {"ms": "ms", "s": "s", "pct": "%", "a": "A", "hz": "Hz", "deg": "deg", "db": "dB",
           "k": "K", "kw": "kW", "w": "W", "rpm": "rpm", "m": "m", "mm": "mm", "n": "N",
-          "pa": "Pa", "bar": "bar", "kg_s": "kg/s", "m3_s": "m^3/s", "rad_s": "rad/s",
+          "pa": "Pa", "bar": "bar", "kg_s": "kg/s", "kg_h": "kg/h", "m3_s": "m^3/s",
+          "rad_s": "rad/s",
           "v": "V"}
 
 
@@ -186,17 +188,32 @@ def _limit_varies(req) -> bool:
                 if c.limit is not None}) > 1
 
 
-def provenance_block(stamp: dict | None) -> str:
-    """Version, command, date, and the SHA-256 of every input file the run read."""
+def shipped_designs() -> dict:
+    """SHA-256 of the shipped design and schedule artifacts (``design/data/*.json``) the
+    loop sections validate unless ``--design`` replaces them."""
+    import hashlib
+
+    import design
+
+    folder = Path(design.__file__).resolve().parent / "data"
+    return {f"design/data/{f.name}": hashlib.sha256(f.read_bytes()).hexdigest()
+            for f in sorted(folder.glob("*.json"))}
+
+
+def provenance_block(stamp: dict | None, designs: dict | None = None) -> str:
+    """Version, command, date, and the SHA-256 of every input file the run read (given
+    files, shipped parameter sets, shipped design artifacts)."""
     if not stamp:
         return ""
     rows = []
     for key in ("tool", "version", "command", "date", "seed"):
         if stamp.get(key) not in (None, ""):
             rows.append(f"<tr><th>{key}</th><td>{html.escape(str(stamp[key]))}</td></tr>")
-    for group, label in (("files", "input file"), ("shipped_parameters",
-                                                   "shipped parameters")):
-        files = stamp.get(group) or {}
+    groups = [(stamp.get("files"), "input file"),
+              (stamp.get("shipped_parameters"), "shipped parameters"),
+              (designs, "shipped design")]
+    for files, label in groups:
+        files = files or {}
         items = files.items() if isinstance(files, dict) else enumerate(files)
         for name, digest in items:
             rows.append(f"<tr><th>{label}</th><td>{html.escape(str(name))}<br>sha256 "
