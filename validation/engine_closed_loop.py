@@ -941,15 +941,15 @@ def fuel_flow_effect(engine=None, *, step: float = 0.10, duration: float = 20.0,
                   curves=[Curve("engine_fuel_steps", "time_s", t, cols)])
     p, m = runs[1], runs[-1]
     sec.figures.append(FigureSpec("engine_fuel_steps", "Open-loop fuel steps +-10 %", _panels(
-        t, [("TIT [K]", {"+": (p["tit"], "C0-"), "-": (m["tit"], "C1-")}),
-            ("HP speed [rpm]", {"+": (p["hp_speed"] / RPM, "C0-"),
-                                "-": (m["hp_speed"] / RPM, "C1-")}),
-            ("LP speed [rpm]", {"+": (p["lp_speed"] / RPM, "C0-"),
-                                "-": (m["lp_speed"] / RPM, "C1-")}),
-            ("PT speed [rpm]", {"+": (p["pt_speed"] / RPM, "C0-"),
-                                "-": (m["pt_speed"] / RPM, "C1-")}),
-            ("power [kW]", {"+": (p["shaft_power"] / 1e3, "C0-"),
-                            "-": (m["shaft_power"] / 1e3, "C1-")})],
+        t, [("TIT [K]", {"fuel +10 %": (p["tit"], "C0-"), "fuel -10 %": (m["tit"], "C1--")}),
+            ("HP speed [rpm]", {"fuel +10 %": (p["hp_speed"] / RPM, "C0-"),
+                                "fuel -10 %": (m["hp_speed"] / RPM, "C1--")}),
+            ("LP speed [rpm]", {"fuel +10 %": (p["lp_speed"] / RPM, "C0-"),
+                                "fuel -10 %": (m["lp_speed"] / RPM, "C1--")}),
+            ("PT speed [rpm]", {"fuel +10 %": (p["pt_speed"] / RPM, "C0-"),
+                                "fuel -10 %": (m["pt_speed"] / RPM, "C1--")}),
+            ("power [kW]", {"fuel +10 %": (p["shaft_power"] / 1e3, "C0-"),
+                            "fuel -10 %": (m["shaft_power"] / 1e3, "C1--")})],
         "Open-loop fuel flow steps +-10 % (constant load torque)")))
     zoom = t <= 0.05
     sec.figures.append(FigureSpec("engine_fuel_tit_zoom", "TIT in the first 50 ms", _panels(
