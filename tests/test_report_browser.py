@@ -20,6 +20,7 @@ import os
 import re
 import shutil
 import subprocess
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -104,8 +105,9 @@ def screenshot(page: Path, png: Path, section: str | None = None,
     """A PNG of the page's top, or of ``section`` (its id) alone, ``WIDTH`` px wide."""
     extra = ("" if section is None else
              f"<style>body > *:not(#{section}){{display:none !important}}</style>")
-    copy = _injected(Path(page), Path(png).with_suffix(".html"), extra)
-    _run(["--virtual-time-budget=10000", f"--screenshot={png}", copy.as_uri()], height)
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = _injected(Path(page), Path(tmp) / "page.html", extra)
+        _run(["--virtual-time-budget=10000", f"--screenshot={png}", copy.as_uri()], height)
     return Path(png)
 
 
@@ -123,8 +125,8 @@ def artifacts():
 
 
 @pytest.fixture(scope="module")
-def probe(quick_report, artifacts):
-    return inspect_page(quick_report.out / "index.html", artifacts)
+def probe(quick_report, tmp_path_factory):
+    return inspect_page(quick_report.out / "index.html", tmp_path_factory.mktemp("probe"))
 
 
 def _problems(found: dict) -> list[str]:

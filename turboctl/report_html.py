@@ -30,6 +30,7 @@ td,th{border:1px solid var(--rule);padding:3px 8px;text-align:left;vertical-alig
 th{background:#f0f0f0} td.num{text-align:right;font-variant-numeric:tabular-nums;
 white-space:nowrap}
 table.checks td:first-child{min-width:18em}
+table.data td:first-child{white-space:nowrap}
 table.requirements td:first-child,td.pass,td.fail{white-space:nowrap}
 .pass{color:var(--pass);font-weight:bold} .fail{color:var(--fail);font-weight:bold}
 tr.failrow td{background:#fff0f0}

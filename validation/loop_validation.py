@@ -345,6 +345,15 @@ def _controller_rows(name: str, gs, nominal) -> list[dict]:
     return rows
 
 
+def _line_label(name: str, label: str) -> str:
+    """``"stroke_fraction = 0.2"`` -> ``"stroke 20 %"`` (the loop's own point text)."""
+    var, sep, value = label.partition(" = ")
+    try:
+        return _point_text(name, {var.strip(): float(value)}) if sep else label
+    except (ValueError, KeyError, LookupError):
+        return label
+
+
 def _schedule_section(name: str, gs, curves: dict, nominal=None) -> Section:
     smooth = gs.smoothness()
     checks = [check_true(f"schedule {name}: specs met at every grid point", gs.all_met,
@@ -373,7 +382,7 @@ def _schedule_section(name: str, gs, curves: dict, nominal=None) -> Section:
             ax = fig.add_subplot(1, n, k + 1)
             for j, (label, x, y) in enumerate(c["lines"]):
                 ax.plot(x, y, ls=_STYLES[j % len(_STYLES)], marker=_MARKERS[j % len(_MARKERS)],
-                        label=label)
+                        label=_line_label(name, label))
             ax.set_xlabel(c["xlabel"])
             ax.set_ylabel(f"{gain} [{c['unit']}]")
             ax.grid(True, alpha=0.3)
