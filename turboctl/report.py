@@ -98,7 +98,7 @@ def _section_html(section: Section, level: int = 2, progress=None,
         parts.append(_table(table))
     for spec in section.figures:
         parts.append(f"<figure data-figure='{_slug(spec.name)}'>"
-                     f"<img alt='{html.escape(spec.name)}' "
+                     f"<img alt='{html.escape(spec.caption or spec.name)}' "
                      f"src='data:image/png;base64,{_figure_png(spec)}'/>"
                      f"<figcaption>{html.escape(spec.caption)}</figcaption></figure>")
         if progress:

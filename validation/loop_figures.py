@@ -64,6 +64,11 @@ def spec_checks(label: str, table) -> list[Check]:
     """One check per spec row: ``"<label>: spec phase margin: >= 60 deg"``."""
     out = []
     for row in table:
+        if row.name == "stable":   # a yes/no spec: the closed-loop poles inside the circle
+            out.append(Check(f"{label}: spec closed loop stable", bool(row.met), None, None,
+                             "", "is true", "discrete closed-loop poles inside the unit "
+                             "circle"))
+            continue
         words = SPEC_TEXT.get(row.name, row.name.replace("_", " "))
         rel = _RELATION.get(row.kind, row.kind)
         achieved = float(row.achieved) if row.achieved is not None else math.nan

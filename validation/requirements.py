@@ -52,7 +52,7 @@ _LOOP = r"loop_(?P<loop>[a-z0-9]+)"
 #: check. Append new rules at the end of their family; never renumber one.
 RULES: tuple[Rule, ...] = (
     # ---- position loops: linear design (nominal point and every schedule grid point)
-    Rule("{L}-ST-1", "{L} loop: closed loop stable", _LOOP, r"spec stable\b"),
+    Rule("{L}-ST-1", "{L} loop: closed loop stable", _LOOP, r"spec (closed loop )?stable\b"),
     Rule("{L}-BW-1", "{L} loop: closed-loop bandwidth", _LOOP, r"spec bandwidth\b"),
     Rule("{L}-PM-1", "{L} loop: phase margin", _LOOP, r"spec phase[ _]margin"),
     Rule("{L}-GM-1", "{L} loop: gain margin", _LOOP, r"spec gain[ _]margin"),
