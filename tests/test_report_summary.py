@@ -134,3 +134,48 @@ def test_quick_report_summary(quick_report):
     html = (quick_report.out / "index.html").read_text()
     for rid in reqs:
         assert f"id='req-{rid}'" in html
+
+
+#: axis labels that name a quantity without a unit on purpose
+_UNITLESS = {"selected loop"}
+
+
+@pytestmark_quick
+def test_every_figure_names_its_quantities_and_units(quick_report):
+    """Every drawn figure of the quick report: a title, an x label on some axes, a y label
+    on every axes, each label with its unit in brackets; time in ms where the data are
+    milliseconds (the TIT zoom)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    def specs(section):
+        yield from section.figures
+        for sub in section.subsections:
+            yield from specs(sub)
+
+    missing = []
+    n = 0
+    for top in quick_report.sections:
+        for spec in specs(top):
+            if spec.draw is None:
+                continue
+            fig = Figure()
+            spec.draw(fig)
+            n += 1
+            axes = [ax for ax in fig.axes if ax.has_data()]
+            xlabels = [ax.get_xlabel() for ax in axes if ax.get_xlabel()]
+            titles = [ax.get_title() for ax in axes if ax.get_title()]
+            if fig._suptitle is not None:
+                titles.append(fig._suptitle.get_text())
+            labels = xlabels + [ax.get_ylabel() for ax in axes]
+            if not xlabels or not titles or not all(ax.get_ylabel() for ax in axes):
+                missing.append(f"{spec.name}: a label or title missing")
+            missing += [f"{spec.name}: {label!r} has no unit" for label in labels
+                        if label and label not in _UNITLESS and "[" not in label]
+            if re.fullmatch(r"Fig \d+", " ".join(titles).strip()):
+                missing.append(f"{spec.name}: title only {titles}")
+            if spec.name == "engine_fuel_tit_zoom":
+                assert xlabels and "[ms]" in xlabels[-1]
+    assert n >= 24 and missing == []

@@ -1,8 +1,8 @@
 """The report's figure style: sizes and fonts legible when the page is printed.
 
-A figure is drawn at 8 x 4.6 in and rendered at 110 dpi (880 px, the page's text width
-at 1100 px, about 17 cm on A4), with 11 pt labels and legends of 9.5 pt: at print size
-the smallest text stays above 7 pt. Thicker lines and a white legend frame keep
+A figure is drawn at 8 x 4.6 in and rendered at 100 dpi (800 px, most of the page's
+1100 px text width; about 17 cm on A4), with 11 pt labels and legends of 9.5 pt: at print
+size the smallest text stays above 7 pt. Thicker lines and a white legend frame keep
 coinciding curves and their labels readable in black-and-white print.
 """
 
@@ -15,7 +15,7 @@ __all__ = ["FIGSIZE", "DPI", "PANEL_HEIGHT", "figure_style"]
 #: inches of a one-panel figure; a stacked figure gets PANEL_HEIGHT per panel
 FIGSIZE = (8.0, 4.6)
 PANEL_HEIGHT = 1.9
-DPI = 110
+DPI = 100
 
 _STYLE = {
     "font.size": 11, "axes.titlesize": 12, "axes.labelsize": 11,

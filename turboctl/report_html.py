@@ -72,8 +72,8 @@ def human_header(name: str) -> str:
     """``rise_lin_ms`` -> ``rise time, linear [ms]``; a header with spaces (already words)
     is kept."""
     text = str(name)
-    if " " in text or "_" not in text:
-        return text
+    if " " in text or "_" not in text:   # words already: join snake_case words only
+        return re.sub(r"(?<=[a-z])_(?=[a-z])", " ", text)
     tokens = text.split("_")
     unit = ""
     for n in (2, 1):
