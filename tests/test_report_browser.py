@@ -112,8 +112,11 @@ def screenshot(page: Path, png: Path, section: str | None = None,
 
 
 pytestmark = [pytest.mark.xdist_group("quick_report"),
-              pytest.mark.skipif(chromium() is None, reason="needs Debian's chromium "
-                                 "(.ci/run installs it: apt-get install chromium)")]
+              # in CI (.ci/run installs Debian's chromium) a missing browser is a failure,
+              # not a skip: the browser check must run there
+              pytest.mark.skipif(chromium() is None and not os.environ.get("CI"),
+                                 reason="needs Debian's chromium (.ci/run installs it: "
+                                 "apt-get install chromium)")]
 
 ARTIFACTS = Path(__file__).resolve().parent.parent / "test-artifacts" / "report-browser"
 
