@@ -21,8 +21,10 @@ law (remainder ``A, B, C, D``, integral step ``r0 T``, Tustin term ``c_q``, bias
 tracking ``T/T_t``) tabulated at the grid points and interpolated multilinearly in the
 clamped scheduling inputs, as the CasADi ``linear`` interpolant does. The governor is
 :class:`~design.ecu_law.LimiterSelectionLaw` (:func:`design.selection.selection_graph`):
-sensors, compensator, acceleration/deceleration ``Wf/P3`` tables, min/max selection and
-tracking, written out statement by statement in the same order.
+sensors, compensator, acceleration/deceleration ``Wf/P3`` tables, the governor's gain
+table on corrected HP speed (:class:`~design.selection.GovernorGainSchedule`, the shipped
+``design/data/governor-full.schedule.json`` by default), min/max selection and tracking,
+written out statement by statement in the same order.
 """
 
 from __future__ import annotations
@@ -148,13 +150,32 @@ class GovernorLaw:
 
 
 def governor_law(selection, limits: dict, sample_time: float, method: str = "tustin",
-                 source: str = "design.engine_outer_loop") -> GovernorLaw:
+                 source: str = "design.engine_outer_loop", *,
+                 governor_schedule="shipped") -> GovernorLaw:
     """The governor/limiter selection law to export: ``selection`` a
     :class:`design.governor.LimiterSelection`, ``limits`` its limiters' default limits
-    (the ``limits`` of :func:`design.engine_outer_loop`)."""
+    (the ``limits`` of :func:`design.engine_outer_loop`).
+
+    ``governor_schedule``: ``"shipped"`` (default) the selection's own gain table, else
+    the shipped one (:func:`design.governor.shipped_governor_schedule`: the shipped
+    governor is scheduled on corrected HP speed); None the fixed gains of
+    ``selection.loops["governor"]``; or a :class:`~design.selection.GovernorGainSchedule`.
+    """
     missing = [n for n in selection.names[1:] if n not in limits]
     if missing:
         raise DesignError(f"C export: no default limit for {', '.join(missing)}")
+    if isinstance(governor_schedule, str):
+        if governor_schedule != "shipped":
+            raise DesignError(f"C export: governor schedule {governor_schedule!r}: "
+                              f"'shipped', None or a GovernorGainSchedule")
+        if getattr(selection, "governor_schedule", None) is None:
+            from .governor import shipped_governor_schedule
+
+            table = shipped_governor_schedule()
+            if table is not None:
+                selection = selection.replaced(governor_schedule=table)
+    elif governor_schedule is not getattr(selection, "governor_schedule", None):
+        selection = selection.replaced(governor_schedule=governor_schedule)
     law = LimiterSelectionLaw(selection, sample_time, method=method)
     return GovernorLaw(law, source, {n: float(limits[n]) for n in selection.names[1:]})
 
@@ -171,6 +192,8 @@ def selection_to_dict(g: GovernorLaw) -> dict:
             "bias_kg_s": sel.bias, "tracking_time_s": sel.tracking_time,
             "sensors_s": dict(sel.sensors), "compensation_s": dict(sel.compensation),
             "limits": dict(g.limits),
+            "governor_schedule": None if sel.governor_schedule is None
+            else sel.governor_schedule.to_dict(),
             "schedules": None if s is None else {
                 "accel_speed": [float(v) for v in s.accel_speed],
                 "accel_ratio": [float(v) for v in s.accel_ratio],
@@ -183,6 +206,7 @@ def selection_from_dict(d: dict, source: str = "governor selection") -> Governor
     """The inverse of :func:`selection_to_dict`."""
     from .engine_schedules import EngineSchedules
     from .governor import LimiterSelection
+    from .selection import GovernorGainSchedule
 
     if not isinstance(d, dict) or d.get("artifact") != "governor-selection":
         raise DesignError(f"{source}: not a governor selection (written by 'turboctl "
@@ -192,15 +216,17 @@ def selection_from_dict(d: dict, source: str = "governor selection") -> Governor
         schedules = None if s is None else EngineSchedules(
             tuple(s["accel_speed"]), tuple(s["accel_ratio"]), tuple(s["decel_speed"]),
             tuple(s["decel_ratio"]))
+        g = d.get("governor_schedule")
+        table = None if g is None else GovernorGainSchedule.from_dict(g)
         sel = LimiterSelection({n: tuple(v) for n, v in d["loops"].items()},
                                fuel_min=d["fuel_limits_kg_s"][0],
                                fuel_max=d["fuel_limits_kg_s"][1], bias=d["bias_kg_s"],
                                tracking_time=d["tracking_time_s"], signals=d["signals"],
                                schedules=schedules, sensors=d["sensors_s"],
-                               compensation=d["compensation_s"])
+                               compensation=d["compensation_s"], governor_schedule=table)
         return governor_law(sel, d["limits"], d["sample_time_s"], d["discretization"],
-                            source)
-    except (KeyError, TypeError, IndexError) as exc:
+                            source, governor_schedule=table)
+    except (KeyError, TypeError, IndexError, ValueError) as exc:
         raise DesignError(f"{source}: malformed governor selection ({exc!r})") from None
 
 
@@ -469,6 +495,7 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
     c = [_banner("ECU law of the engine governor and its limiters.", g.source),
          f'#include "turboctl_{L}.h"', "#include <math.h>", "", _C_PRELUDE]
     s = sel.schedules
+    gov = sel.governor_schedule
     if s is not None:
         c.append("/* acceleration / deceleration Wf/P3 [kg/(s Pa)] against corrected HP "
                  "speed [rad/s]; linear, clamped */")
@@ -476,6 +503,15 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
         c.append(_array("accel_ratio", s.accel_ratio))
         c.append(_array("decel_speed", s.decel_speed))
         c.append(_array("decel_ratio", s.decel_ratio))
+    if gov is not None:
+        c.append(f"/* the governor's PI gains against corrected HP speed [rad/s] "
+                 f"({gov.source.replace('*/', '* /')}):"
+                 " kp [kg/s per rad/s], ki [kg/s per rad];\n * linear, clamped; they act on "
+                 "the corrected PT-speed error (N_ref - N) / sqrt(T1 / 288.15 K) */")
+        c.append(_array("governor_speed", gov.speeds))
+        c.append(_array("governor_kp", gov.kp))
+        c.append(_array("governor_ki", gov.ki))
+    if s is not None or gov is not None:
         c += ["static turboctl_real table(const turboctl_real *x, const turboctl_real *y, "
               "int n, turboctl_real v)", "{", "    int j = 0;",
               "    turboctl_real t;", "    if (!(v >= x[0])) v = x[0];",
@@ -503,8 +539,12 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
           "    turboctl_real lowest, chosen, bounded, w_out;", "    int loop, index, held;"]
     for sig in sigs:
         st.append(f"    turboctl_real seen_{c_identifier(sig)};")
+    if s is not None or gov is not None:
+        st.append("    turboctl_real n_c;")
     if s is not None:
-        st.append("    turboctl_real n_c, accel, decel;")
+        st.append("    turboctl_real accel, decel;")
+    if gov is not None:
+        st.append("    turboctl_real gain_factor, kp_0, ki_0;")
     st += ["    if (!s->primed) {  /* the sensors start at the first measurements */"]
     st += [f"        s->x[{nq + k}] = m->{c_identifier(sig)};" for k, sig in enumerate(lagged)]
     st += [f"        s->x[{nq + len(lagged) + k}] = m->{c_identifier(sig)};"
@@ -539,24 +579,39 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
     for sig in sigs:
         if sig not in lagged:
             st.append(f"    seen_{c_identifier(sig)} = m->{c_identifier(sig)};")
+    tstd = STANDARD_TEMPERATURE
+    if s is not None or gov is not None:
+        st += ["    /* the sensed corrected HP speed */",
+               f"    n_c = seen_hp_speed / TC_SQRT(seen_T1 / {_r(tstd)});"]
+    if gov is not None:
+        st += ["    /* the governor's gains at n_c (the table's, linear, clamped) times "
+               "1 / sqrt(theta): they act on the corrected PT-speed error */",
+               f"    gain_factor = TC_R(1.0) / TC_SQRT(seen_T1 / {_r(tstd)});",
+               f"    kp_0 = table(governor_speed, governor_kp, {len(gov.speeds)}, n_c) * "
+               "gain_factor;",
+               f"    ki_0 = table(governor_speed, governor_ki, {len(gov.speeds)}, n_c) * "
+               "gain_factor;"]
     if s is not None:
-        tstd = STANDARD_TEMPERATURE
         st += ["    /* the schedules at the sensed corrected HP speed, times the sensed P3, "
                "corrected for T1 */",
-               f"    n_c = seen_hp_speed / TC_SQRT(seen_T1 / {_r(tstd)});",
                f"    accel = table(accel_speed, accel_ratio, {len(s.accel_speed)}, n_c) * "
                f"seen_p3 * TC_SQRT(seen_T1 / {_r(tstd)});",
                f"    decel = table(decel_speed, decel_ratio, {len(s.decel_speed)}, n_c) * "
                f"seen_p3 / TC_SQRT(seen_T1 / {_r(tstd)});"]
     st.append("    /* each loop's error and fuel demand */")
+    half = 0.5 * dt if law.method == "tustin" else 0.0
+    ki_of = {}
     for k, n in enumerate(names):
         kp, ki, sense = (float(v) for v in sel.loops[n][:3])
-        direct = 0.5 * ki * dt if law.method == "tustin" else 0.0
+        kp_c, ki_c, direct_c = _r(kp), _r(ki), _r(half * ki)
+        if k == 0 and gov is not None:  # scheduled: the Tustin term is T/2 ki_0
+            kp_c, ki_c, direct_c = "kp_0", "ki_0", f"{_r(half)} * ki_0"
+        ki_of[n] = ki_c
         target = "setpoint" if k == 0 else f"s->{c_identifier(n)}_limit"
         sensed = f"seen_{c_identifier(sel.loop_signals[n])}"
         st.append(f"    e[{k}] = {_r(sense)} * ({target} - {sensed});  /* {n} */")
-        st.append(f"    w[{k}] = {_r(sel.bias)} + {_r(kp)} * e[{k}] + s->x[{k}] + "
-                  f"{_r(direct)} * e[{k}];")
+        st.append(f"    w[{k}] = {_r(sel.bias)} + {kp_c} * e[{k}] + s->x[{k}] + "
+                  f"{direct_c} * e[{k}];")
     raising = [sel.loop_kind(n) == "max" for n in names]
     st.append("    /* min selection (the limiters take fuel away), then max (the minimum "
               "loops add it) */")
@@ -597,10 +652,10 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
               "others */")
     tt = float(sel.tracking_time)
     for k, n in enumerate(names):
-        ki = float(sel.loops[n][1])
+        ki_c = ki_of[n]
         st.append(f"    if (loop == {k} && !held) s->x[{k}] = s->x[{k}] + {_r(dt)} * "
-                  f"({_r(ki)} * e[{k}] + (w_out - w[{k}]) / {_r(tt)});")
-        st.append(f"    else s->x[{k}] = s->x[{k}] + {_r(dt)} * ({_r(ki)} * e[{k}] + "
+                  f"({ki_c} * e[{k}] + (w_out - w[{k}]) / {_r(tt)});")
+        st.append(f"    else s->x[{k}] = s->x[{k}] + {_r(dt)} * ({ki_c} * e[{k}] + "
                   f"(w_out - {_r(sel.bias)} - s->x[{k}]) / {_r(tt)});")
     st += ["    s->selected = index;", "    return w_out;", "}", ""]
     c += st

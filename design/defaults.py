@@ -6,6 +6,12 @@ the nominal design (the loop's default point, the schedule's structure). They ar
 written to ``design/data/<loop>-<grid>.schedule.json`` and ``...design.json`` (package
 data) and read by the report's loop sections (:mod:`validation.loop_validation`).
 
+The governor's gains on corrected HP speed (the shipped governor's table,
+:func:`design.governor.shipped_governor_schedule`) are the schedule artifact
+``design/data/governor-full.schedule.json``
+(:func:`design.governor.corrected_governor_schedule` at its defaults; ``--loop governor``,
+``full`` grid only).
+
 Regenerate after a change to a plant, a loop definition or the tuner::
 
     python3 -m design.defaults            # rewrite design/data/*.json
@@ -32,6 +38,40 @@ __all__ = ["GRIDS", "compute", "write", "compare", "main"]
 GRIDS = ("full", "quick")
 
 
+#: the loop whose only artifact is its schedule on corrected HP speed (``full`` grid)
+GOVERNOR = "governor"
+
+
+def compute_governor():
+    """The shipped governor's schedule (:func:`design.governor.corrected_governor_schedule`
+    at its defaults: the engine trimmed on the ISA day at six corrected HP speeds)."""
+    from .governor import corrected_governor_schedule
+
+    return corrected_governor_schedule()
+
+
+def _artifacts(loops, grids):
+    """``[(path, compute() -> artifact object)]`` of the loops and grids asked for."""
+    names = loops or [d.name for d in loop_definitions() if d.validation is not None]
+    out = []
+    for loop in names:
+        if loop == GOVERNOR:
+            continue
+        for grid in grids:
+            pair = {}
+
+            def get(kind, loop=loop, grid=grid, pair=pair):
+                if not pair:
+                    pair["schedule"], pair["design"] = compute(loop, grid)
+                return pair[kind]
+            for kind in ("schedule", "design"):
+                out.append((default_artifact_path(loop, kind, grid),
+                            lambda kind=kind, get=get: get(kind)))
+    if (loops is None or GOVERNOR in loops) and "full" in grids:
+        out.append((default_artifact_path(GOVERNOR, "schedule", "full"), compute_governor))
+    return out
+
+
 def compute(loop: str, grid: str = "full"):
     """``(schedule, nominal design)`` of a loop on the report's ``grid`` (the same
     computation the report makes when no artifact is shipped)."""
@@ -54,17 +94,13 @@ def write(loops=None, grids=GRIDS, folder: Path = DATA_DIR) -> list[Path]:
     """Compute and write the default artifacts; returns the files written."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    names = loops or [d.name for d in loop_definitions() if d.validation is not None]
     written = []
-    for loop in names:
-        for grid in grids:
-            gs, nominal = compute(loop, grid)
-            for kind, obj in (("schedule", gs), ("design", nominal)):
-                path = folder / default_artifact_path(loop, kind, grid).name
-                tmp = path.with_suffix(".tmp")
-                tmp.write_text(_text(obj.to_dict()))
-                tmp.replace(path)
-                written.append(path)
+    for default_path, make in _artifacts(loops, grids):
+        path = folder / default_path.name
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(_text(make().to_dict()))
+        tmp.replace(path)
+        written.append(path)
     return written
 
 
@@ -123,22 +159,17 @@ IGNORED = ("optimizer",)
 def check(loops=None, grids=GRIDS, rtol: float = 1e-6) -> dict[str, list[str]]:
     """Recompute the defaults and compare them with the shipped files:
     ``{file name: differences}`` (empty lists when they agree)."""
-    names = loops or [d.name for d in loop_definitions() if d.validation is not None]
     report = {}
-    for loop in names:
-        for grid in grids:
-            gs, nominal = compute(loop, grid)
-            for kind, obj in (("schedule", gs), ("design", nominal)):
-                path = default_artifact_path(loop, kind, grid)
-                new = json.loads(_text(obj.to_dict()))
-                if not path.is_file():
-                    report[path.name] = ["not shipped"]
-                    continue
-                old = json.loads(path.read_text())
-                for key in IGNORED:
-                    old.pop(key, None)
-                    new.pop(key, None)
-                report[path.name] = compare(old, new, rtol)
+    for path, make in _artifacts(loops, grids):
+        new = json.loads(_text(make().to_dict()))
+        if not path.is_file():
+            report[path.name] = ["not shipped"]
+            continue
+        old = json.loads(path.read_text())
+        for key in IGNORED:
+            old.pop(key, None)
+            new.pop(key, None)
+        report[path.name] = compare(old, new, rtol)
     return report
 
 

@@ -451,10 +451,11 @@ class LimiterSelectionLaw:
         sel, dt = self.selection, self.sample_time
         u = ca.SX.sym("u", len(self.input_names))
         x = ca.SX.sym("x", self.nstates)
-        gains = [sel.loops[n] for n in self.names]
         # Tustin: the integral's half-sample term acts directly on this sample's error
-        direct = [0.5 * g[1] * dt if self.method == "tustin" else 0.0 for g in gains]
-        x_next, w_out, index = selection_graph(sel, x, u, sample_time=dt, direct=direct)
+        # (ki T / 2, with the governor's scheduled ki when its gains are scheduled)
+        x_next, w_out, index = selection_graph(
+            sel, x, u, sample_time=dt,
+            direct_per_ki=0.5 * dt if self.method == "tustin" else 0.0)
         return ca.Function("limiter_selection_law", [x, u], [x_next, w_out, index],
                            ["x", "u"], ["x_next", "fuel_demand", "selected"])
 

@@ -48,7 +48,8 @@ from .errors import DesignError
 from .loops import FeedbackLoop, select_channels
 from .registry import default_spec
 from .scheduling import schedule_from_models
-from .selection import selection_graph
+from .selection import GovernorGainSchedule, selection_graph
+from .selection import corrected_gain_factor as _corrected_gain_factor
 from .specs import LoopSpec
 from .tuning import Design, spec_table, tune
 
@@ -62,7 +63,8 @@ __all__ = ["STANDARD_TEMPERATURE", "coupled_available", "coupled_governor_loop",
            "PT_SPEED_LIMITER_FRACTION", "PT_SPEED_LIMITER_BAND", "SENSOR_COMPENSATION",
            "governor_loop", "governor_loop_default",
            "governor_loop_from_plant", "governor_schedule", "limiter_loop", "LimiterSelection",
-           "VaneSchedule"]
+           "VaneSchedule", "GovernorGainSchedule", "shipped_governor_schedule",
+           "GOVERNOR_SCHEDULE_ARTIFACT"]
 
 STANDARD_TEMPERATURE = REFERENCE_TEMPERATURE
 
@@ -295,6 +297,10 @@ class LimiterSelection:
     compensation : mapping, optional
         Signal -> compensated time constant [s]: the ECU's lead-lag on that sensor
         (:func:`design.selection.compensated_sensor`).
+    governor_schedule : design.selection.GovernorGainSchedule, optional
+        The governor's gains scheduled on the sensed corrected HP speed, acting on the
+        corrected PT-speed error (adds the inputs ``hp_speed`` and ``T1``); None: the
+        fixed ``loops["governor"]`` gains (which then only document the rated design).
 
     Notes
     -----
@@ -313,7 +319,8 @@ class LimiterSelection:
                  bias: float, tracking_time: float = 0.2,
                  signals: Mapping[str, str] | None = None, schedules=None,
                  sensors: Mapping[str, float] | None = None,
-                 compensation: Mapping[str, float] | None = None):
+                 compensation: Mapping[str, float] | None = None,
+                 governor_schedule: GovernorGainSchedule | None = None):
         if "governor" not in loops:
             raise DesignError("LimiterSelection needs a 'governor' loop")
         if not fuel_max > fuel_min:
@@ -325,6 +332,12 @@ class LimiterSelection:
         sig_names = list(dict.fromkeys(loop_signals[n] for n in names))
         if schedules is not None:
             sig_names += [s for s in ("hp_speed", "p3", "T1") if s not in sig_names]
+        if governor_schedule is not None:
+            if not isinstance(governor_schedule, GovernorGainSchedule):
+                raise DesignError("LimiterSelection: governor_schedule must be a "
+                                  "design.selection.GovernorGainSchedule")
+            sig_names += [s for s in ("hp_speed", "T1") if s not in sig_names]
+        self.governor_schedule = governor_schedule
         sensors = {s: float(v) for s, v in dict(sensors or {}).items() if v}
         unknown = [s for s in sensors if s not in sig_names]
         if unknown:
@@ -370,10 +383,14 @@ class LimiterSelection:
         return kind
 
     def replaced(self, loops: Mapping[str, tuple] | None = None, *,
-                 bias: float | None = None) -> LimiterSelection:
+                 bias: float | None = None,
+                 governor_schedule: GovernorGainSchedule | None | str = "keep"
+                 ) -> LimiterSelection:
         """The same selection (schedules, sensors, compensation, fuel limits, tracking)
         with some loops' ``(kp, ki, sense)`` replaced and/or another bias: e.g. the
-        governor's gains read from a schedule at an operating point."""
+        governor's gains read from a schedule at an operating point;
+        ``governor_schedule``: ``"keep"`` this one's, None the fixed gains, or a
+        :class:`~design.selection.GovernorGainSchedule`."""
         new = dict(self.loops)
         for name, gains in dict(loops or {}).items():
             if name not in new:
@@ -384,7 +401,9 @@ class LimiterSelection:
             new, fuel_min=self.fuel_limits[0], fuel_max=self.fuel_limits[1],
             bias=self.bias if bias is None else float(bias),
             tracking_time=self.tracking_time, signals=self.loop_signals,
-            schedules=self.schedules, sensors=self.sensors, compensation=self.compensation)
+            schedules=self.schedules, sensors=self.sensors, compensation=self.compensation,
+            governor_schedule=self.governor_schedule if isinstance(governor_schedule, str)
+            and governor_schedule == "keep" else governor_schedule)
 
     @property
     def nintegrals(self) -> int:
@@ -705,8 +724,9 @@ def corrected_gain_factor(inlet_temperature) -> float:
     Without a correction the table settles in 4.04 s on the cold day at 37,000 rpm
     corrected (spec 4 s) and 2.1 s on the hot day; with ``1/sqrt(theta)`` every day
     settles in 3.2-3.6 s (3000 m: 1.2-1.3 s) with bandwidths 2.3-2.8 rad/s (measured;
-    docs/design.md, Gains on corrected speed)."""
-    return 1.0 / math.sqrt(float(inlet_temperature) / STANDARD_TEMPERATURE)
+    docs/design.md, Gains on corrected speed). The law is
+    :func:`design.selection.corrected_gain_factor` (the shipped governor's graph uses it)."""
+    return float(_corrected_gain_factor(float(inlet_temperature)))
 
 
 def corrected_operating_point(plant, corrected_hp_speed: float, ambient=None, initial=None):
@@ -854,3 +874,21 @@ def validate_corrected_schedule(gs, points: Mapping, *, plant=None, spec: LoopSp
                              met=all(r.met for r in table),
                              missed=[r.name for r in table if not r.met]))
     return sorted(rows, key=lambda r: (r["day"], r["corrected_hp_speed"]))
+
+
+#: the shipped governor's gain table (design/data; regenerate: ``python3 -m
+#: design.defaults --loop governor``): :func:`corrected_governor_schedule` at its defaults
+GOVERNOR_SCHEDULE_ARTIFACT = ("governor", "schedule", "full")
+
+
+def shipped_governor_schedule() -> GovernorGainSchedule | None:
+    """The shipped governor's gains on corrected HP speed
+    (``design/data/governor-full.schedule.json``, :func:`corrected_governor_schedule`
+    at its defaults) as the selection's table, or None when none is shipped."""
+    from .artifacts import default_artifact, default_artifact_path
+
+    gs = default_artifact(*GOVERNOR_SCHEDULE_ARTIFACT)
+    if gs is None:
+        return None
+    path = default_artifact_path(*GOVERNOR_SCHEDULE_ARTIFACT)
+    return GovernorGainSchedule.from_gain_schedule(gs, source=f"design/data/{path.name}")

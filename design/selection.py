@@ -20,6 +20,17 @@ so the schedule governs an acceleration until the error is small; back-calculati
 against the schedule would pull its integral down by ``kp e``). Against the deceleration
 schedule and the fuel limits the selected loop back-calculates.
 
+The governor's gains may be scheduled (:class:`GovernorGainSchedule`, the shipped
+governor): ``kp_0, ki_0`` interpolated linearly in the sensed corrected HP speed ``N_c``
+(clamped at the table's ends, as :class:`design.scheduling.GainSchedule` does) and
+multiplied by :func:`corrected_gain_factor` ``1 / sqrt(theta)``, i.e. the table's gains
+act on the corrected PT-speed error ``(N_ref - N) / sqrt(theta)``
+(:func:`design.governor.corrected_schedule_controller`). The integrator state ``q`` is the
+integral's fuel contribution [kg/s] (``dq/dt = ki e``, not ``ki`` times an integrated
+error), so a gain change moves only the rates, never ``q``: the transfer between gains
+is bumpless, and since the interpolation is continuous in ``N_c`` so is the proportional
+term (the demand does not jump when ``N_c`` crosses a breakpoint).
+
 The limiters see sensors, not the engine: each measured signal may pass a first-order
 lag (:func:`sensor_lag_rate`; discrete: :func:`sensor_lag_update`, the exact sampled lag),
 and, where its time constant is known (the TIT thermocouple), be compensated by a
@@ -35,16 +46,120 @@ update.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
-from plants.engine.corrected import REFERENCE_TEMPERATURE
+from plants.engine.corrected import REFERENCE_TEMPERATURE, temperature_ratio
 
 __all__ = ["min_max_selection", "selection_graph", "sensor_lag_rate", "sensor_lag_update",
-           "compensated_sensor", "compensator_update",
+           "compensated_sensor", "compensator_update", "GovernorGainSchedule",
+           "corrected_gain_factor",
            "SELECTED_LABELS", "STANDARD_LOOPS", "STANDARD_TEMPERATURE"]
 
 STANDARD_TEMPERATURE = REFERENCE_TEMPERATURE
+
+
+def corrected_gain_factor(inlet_temperature):
+    """``1 / sqrt(theta)``, ``theta = T_1 / 288.15 K`` (``T_1`` [K]; a number or a CasADi
+    expression): the factor that turns the PT-speed error into the corrected error
+    ``(N_ref - N) / sqrt(theta)`` the scheduled governor's table gains act on
+    (:func:`design.governor.corrected_gain_factor`, where the choice is argued)."""
+    theta = temperature_ratio(inlet_temperature)
+    if isinstance(theta, (ca.SX, ca.MX)):
+        return 1.0 / ca.sqrt(theta)
+    return 1.0 / math.sqrt(float(theta))
+
+
+@dataclass(frozen=True)
+class GovernorGainSchedule:
+    """The governor's PI gains against corrected HP speed (the shipped governor).
+
+    Attributes
+    ----------
+    speeds : tuple of float
+        Increasing corrected HP speed breakpoints ``N_c = N_HP / sqrt(theta)`` [rad/s].
+    kp, ki : tuple of float
+        The table's gains there [kg/s per rad/s, kg/s per rad] (ISA-day values: they act
+        on the corrected PT-speed error, :func:`corrected_gain_factor`).
+    source : str
+        Where the table came from (an artifact's path, a design function).
+
+    Notes
+    -----
+    The gains at ``N_c`` and ``T_1`` are ``k(clamp(N_c)) / sqrt(theta)``: linear between
+    breakpoints, held at the end values outside them (the interpolation and clamping of
+    :class:`design.scheduling.GainSchedule`: scipy ``RegularGridInterpolator`` on the
+    clamped point, CasADi ``interpolant('linear')``), as
+    :func:`design.governor.corrected_schedule_controller` reads the design's schedule.
+    """
+
+    speeds: tuple
+    kp: tuple
+    ki: tuple
+    source: str = ""
+
+    def __post_init__(self):
+        n = np.asarray(self.speeds, dtype=float)
+        if n.ndim != 1 or n.size < 2 or not np.all(np.diff(n) > 0):
+            raise ValueError("governor gain schedule: two or more increasing corrected "
+                             "HP speeds are needed")
+        for name in ("kp", "ki"):
+            v = np.asarray(getattr(self, name), dtype=float)
+            if v.shape != n.shape or not np.all(np.isfinite(v)):
+                raise ValueError(f"governor gain schedule: {name} needs one finite value "
+                                 f"per breakpoint ({n.size})")
+        object.__setattr__(self, "speeds", tuple(float(v) for v in n))
+        object.__setattr__(self, "kp", tuple(float(v) for v in self.kp))
+        object.__setattr__(self, "ki", tuple(float(v) for v in self.ki))
+
+    @classmethod
+    def from_gain_schedule(cls, gs, source: str = "") -> GovernorGainSchedule:
+        """The table of a :class:`design.scheduling.GainSchedule` over
+        ``corrected_hp_speed`` (:func:`design.governor.corrected_governor_schedule`)."""
+        if list(gs.variables) != ["corrected_hp_speed"] or gs.structure != "pi":
+            raise ValueError("governor gain schedule: a PI schedule over "
+                             "corrected_hp_speed is needed (got "
+                             f"{gs.structure} over {', '.join(gs.variables)})")
+        return cls(tuple(gs.axes[0]), tuple(gs.gains["kp"]), tuple(gs.gains["ki"]),
+                   source or f"schedule of loop {gs.loop!r}")
+
+    def table_gains(self, corrected_speed):
+        """``(kp, ki)`` of the table at the (clamped) corrected HP speed [rad/s]: floats
+        for a number, CasADi expressions for a symbol."""
+        lo, hi = self.speeds[0], self.speeds[-1]
+        if isinstance(corrected_speed, (ca.SX, ca.MX)):
+            nc = ca.fmin(ca.fmax(corrected_speed, lo), hi)
+            grid = [list(self.speeds)]
+            return tuple(ca.interpolant(f"governor_{k}", "linear", grid,
+                                        list(getattr(self, k)))(nc) for k in ("kp", "ki"))
+        nc = min(max(float(corrected_speed), lo), hi)
+        return tuple(float(np.interp(nc, self.speeds, getattr(self, k))) for k in ("kp", "ki"))
+
+    def gains(self, corrected_speed, inlet_temperature):
+        """``(kp, ki)`` acting on the PT-speed error at corrected HP speed [rad/s] and
+        engine-face temperature ``T_1`` [K]: the table's times
+        :func:`corrected_gain_factor`."""
+        f = corrected_gain_factor(inlet_temperature)
+        kp, ki = self.table_gains(corrected_speed)
+        return kp * f, ki * f
+
+    def clamped(self, corrected_speed) -> bool:
+        """Whether a corrected HP speed lies outside the table (its gains held)."""
+        return not self.speeds[0] <= float(corrected_speed) <= self.speeds[-1]
+
+    def to_dict(self) -> dict:
+        return {"variable": "corrected_hp_speed", "unit": "rad/s",
+                "speeds": list(self.speeds), "kp": list(self.kp), "ki": list(self.ki),
+                "acts_on": "corrected PT-speed error (N_ref - N) / sqrt(T1 / 288.15 K)",
+                "interpolation": "linear, clamped at the end breakpoints",
+                "source": self.source}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> GovernorGainSchedule:
+        return cls(tuple(d["speeds"]), tuple(d["kp"]), tuple(d["ki"]),
+                   str(d.get("source", "")))
 
 
 def sensor_lag_rate(filtered, measured, time_constant: float):
@@ -181,7 +296,8 @@ SELECTED_LABELS = ("governor", "TIT limiter", "HP-speed limiter", "PT-speed limi
                    "acceleration schedule", "deceleration schedule")
 
 
-def selection_graph(sel, x, u, *, sample_time: float | None = None, direct=None):
+def selection_graph(sel, x, u, *, sample_time: float | None = None, direct=None,
+                    direct_per_ki: float | None = None):
     """Sensors, schedules and the min/max selection of ``sel`` as one CasADi graph.
 
     Parameters
@@ -201,6 +317,9 @@ def selection_graph(sel, x, u, *, sample_time: float | None = None, direct=None)
         ``x`` at the next sample; the sensors updated first, the law on their new value).
     direct : sequence of float, optional
         The discrete law's direct terms (:func:`min_max_selection`).
+    direct_per_ki : float, optional
+        Instead of ``direct``: each loop's direct term is this times its (possibly
+        scheduled) ``ki`` (the Tustin ``T / 2``).
 
     Returns
     -------
@@ -238,13 +357,21 @@ def selection_graph(sel, x, u, *, sample_time: float | None = None, direct=None)
     for s in sigs:
         seen.setdefault(s, raw[s])
     accel = decel = None
-    if sel.schedules is not None:
+    gov_schedule = getattr(sel, "governor_schedule", None)
+    if sel.schedules is not None or gov_schedule is not None:
         n_c = seen["hp_speed"] / ca.sqrt(seen["T1"] / STANDARD_TEMPERATURE)
+    if sel.schedules is not None:
         accel = sel.schedules.fuel_limit("accel", n_c, seen["p3"], seen["T1"])
         decel = sel.schedules.fuel_limit("decel", n_c, seen["p3"], seen["T1"])
+    gains = [tuple(sel.loops[n]) for n in names]
+    if gov_schedule is not None:
+        kp_0, ki_0 = gov_schedule.gains(n_c, seen["T1"])
+        gains[0] = (kp_0, ki_0, *gains[0][2:])
+    if direct_per_ki is not None:
+        direct = [float(direct_per_ki) * g[1] for g in gains]
     w_min, w_max = sel.fuel_limits
     w_out, index, rates = min_max_selection(
-        [sel.loops[n] for n in names], ref, [seen[sel.loop_signals[n]] for n in names],
+        gains, ref, [seen[sel.loop_signals[n]] for n in names],
         limits, q, bias=sel.bias, fuel_min=w_min, fuel_max=w_max,
         tracking_time=sel.tracking_time, direct=direct, accel=accel, decel=decel,
         raising=[sel.loop_kind(n) == "max" for n in names])

@@ -8,7 +8,9 @@ sample (1 ms, the loops' ECU):
 1. reads the three filtered LVDT voltages and the engine sensors (the engine outputs the
    governor/limiter selection asks for);
 2. runs the governor/limiter selection (:class:`design.ecu_law.LimiterSelectionLaw` of
-   :func:`design.engine_outer_loop`), whose fuel demand [kg/s] becomes the FCU
+   :func:`design.engine_outer_loop`, the governor's gains scheduled on the sensed
+   corrected HP speed by the shipped table ``design/data/governor-full.schedule.json``,
+   :func:`design.governor.shipped_governor_schedule`), whose fuel demand [kg/s] becomes the FCU
    metering-valve position reference through the FCU's metering characteristic
    (:func:`metering_characteristic`: the FCU plant trimmed at valve positions over its
    contour, inverted);
@@ -53,6 +55,7 @@ from design.artifacts import default_artifact
 from design.ecu_law import LimiterSelectionLaw, ScheduledEcuLaw
 from design.engine_schedules import corrected_speed
 from design.errors import DesignError
+from design.governor import shipped_governor_schedule
 from design.protection import ACCEL_TIT_LIMIT, SURGE_ALLOWANCE
 from design.registry import loop_definition
 from linearize import trim
@@ -520,14 +523,32 @@ def _engine_and_outer_loop():
     return engine_design()
 
 
-def coupled_engine_ecu() -> CoupledEngineEcu:
-    """The coupled plant under its ECU, built once per process (the outer loop's tuning
-    and the metering table take a few seconds)."""
-    if "model" in _CACHE:
-        return _CACHE["model"]
+def coupled_engine_ecu(governor_schedule="shipped") -> CoupledEngineEcu:
+    """The coupled plant under its ECU, built once per process and governor schedule (the
+    outer loop's tuning and the metering table take a few seconds).
+
+    ``governor_schedule``: ``"shipped"`` (default) the governor's gains scheduled on
+    corrected HP speed by the shipped table
+    (:func:`design.governor.shipped_governor_schedule`); None the fixed gains tuned at
+    rated (``outer["selection"]`` as :func:`design.engine_outer_loop` returns it); or a
+    :class:`design.selection.GovernorGainSchedule`. The model's ``outer`` is the outer
+    loop with that selection (``outer["governor_schedule"]`` the table or None)."""
+    gov = governor_schedule
+    if isinstance(gov, str):
+        if gov != "shipped":
+            raise DesignError(f"coupled ECU: governor schedule {gov!r}: 'shipped', None or "
+                              f"a GovernorGainSchedule")
+        gov = shipped_governor_schedule()
+        if gov is None:
+            raise DesignError("no shipped governor schedule (design/data/governor-full."
+                              "schedule.json; python3 -m design.defaults --loop governor)")
+    key = ("model", gov)
+    if key in _CACHE:
+        return _CACHE[key]
     plant = plants.load("turboshaft")
     engine, outer = _engine_and_outer_loop()
-    sel = outer["selection"]
+    sel = outer["selection"].replaced(governor_schedule=gov)
+    outer = dict(outer, selection=sel, governor_schedule=gov)
     ecu = outer["designs"]["governor"].loop.ecu
     sel_law = LimiterSelectionLaw(sel, ecu.sample_time, method=ecu.discretization)
     laws, loops = {}, {}
@@ -558,7 +579,7 @@ def coupled_engine_ecu() -> CoupledEngineEcu:
                                                       y0[engine.output_index("T1")])))
     metering = metering_characteristic(plant.parts["fcu"])
     model = CoupledEngineEcu(plant, held, engine, outer, sel_law, laws, loops, vs, metering)
-    _CACHE["model"] = model
+    _CACHE[key] = model
     return model
 
 
