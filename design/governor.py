@@ -397,13 +397,21 @@ class LimiterSelection:
                 raise DesignError(f"LimiterSelection.replaced: no loop {name!r} "
                                   f"({', '.join(self.names)})")
             new[name] = tuple(gains)
+        gov = (self.governor_schedule if isinstance(governor_schedule, str)
+               and governor_schedule == "keep" else governor_schedule)
+        # a sensor only on what the new selection still measures (dropping the table
+        # drops the corrected speed's inputs when nothing else reads them)
+        measured = set(self.loop_signals.values())
+        measured |= {"hp_speed", "p3", "T1"} if self.schedules is not None else set()
+        measured |= {"hp_speed", "T1"} if gov is not None else set()
+        sensors = {k: v for k, v in self.sensors.items() if k in measured}
         return LimiterSelection(
             new, fuel_min=self.fuel_limits[0], fuel_max=self.fuel_limits[1],
             bias=self.bias if bias is None else float(bias),
             tracking_time=self.tracking_time, signals=self.loop_signals,
-            schedules=self.schedules, sensors=self.sensors, compensation=self.compensation,
-            governor_schedule=self.governor_schedule if isinstance(governor_schedule, str)
-            and governor_schedule == "keep" else governor_schedule)
+            schedules=self.schedules, sensors=sensors,
+            compensation={k: v for k, v in self.compensation.items() if k in sensors},
+            governor_schedule=gov)
 
     @property
     def nintegrals(self) -> int:
