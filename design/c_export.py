@@ -835,6 +835,15 @@ def readme(law, samples: int) -> str:
         rows.append(("s->clamped", "clamped", "-", "1: a scheduling input was clamped"))
         flag = "clamped"
     table = "\n".join(f"| `{a}` | {b} | {c} | {d} |" for a, b, c, d in rows)
+    gains_note = ""
+    if flag == "selected" and law.law.selection.governor_schedule is not None:
+        gov = law.law.selection.governor_schedule
+        gains_note = (f"- Governor gains: scheduled on the sensed corrected HP speed "
+                      f"`N_HP / sqrt(T1 / 288.15 K)` (the tables `governor_speed`, "
+                      f"`governor_kp`, `governor_ki`, {len(gov.speeds)} breakpoints "
+                      f"{gov.speeds[0]:.6g}-{gov.speeds[-1]:.6g} rad/s, linear, held at the "
+                      f"end values outside), times `1 / sqrt(T1 / 288.15 K)`; from "
+                      f"{gov.source}.\n")
     limits_note = (", the limits (set them in the state before each step)"
                    if flag == "selected" else "")
     return f"""# turboctl ECU law: `{name}`
@@ -850,7 +859,7 @@ The discrete controller exactly as `design.ecu_law` runs it in turboctl (see
   but `static const` tables; the state is a struct you own).
 - Precision: `double`; `-DTURBOCTL_FLOAT` for `float` (the typedef `turboctl_real`).
 - Build: `gcc -std=c99 -O2 -c turboctl_{name}.c` (link `-lm`).
-
+{gains_note}
 ## Signals
 
 | C | signal | unit | note |

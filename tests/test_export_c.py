@@ -352,3 +352,123 @@ def test_scheduled_law_with_remainder_states():
     files = ce.export_files(plaw, 800)
     result = ce.verify(plaw, files)
     assert result["error"] <= 1e-12 and result["flag_mismatches"] == 0, result
+
+
+# ------------------------------------------------------------------------------------------
+# The governor's gain schedule on corrected HP speed in the exported C (issue 13 / 15): the
+# shipped governor's table (design/data/governor-full.schedule.json) as static const
+# arrays, interpolated and clamped as in Python. References: the artifact's JSON read
+# directly (the first commands' gains) and the Python law (back-to-back sequences).
+
+RPM = np.pi / 30.0
+
+
+@pytest.fixture(scope="module")
+def governor_table():
+    from design.artifacts import default_artifact_path
+
+    d = json.loads(default_artifact_path("governor", "schedule").read_text())
+    return (np.asarray(d["axes"]["corrected_hp_speed"]), np.asarray(d["gains"]["kp"]),
+            np.asarray(d["gains"]["ki"]))
+
+
+def _governor_row(law, *, nc, t1, error, p3=None):
+    """An input row (test-vector layout) with the governor selected: PT speed ``error``
+    under the rated reference, corrected HP speed ``nc`` at ``T1``, the limiters'
+    signals inside their limits, P3 such that the bias lies midway (geometrically)
+    between the deceleration and acceleration schedules unless given."""
+    g = law
+    sel = g.law.selection
+    theta = t1 / 288.15
+    if p3 is None:
+        acc = float(sel.schedules.fuel_limit("accel", nc, 1.0, t1))
+        dec = float(sel.schedules.fuel_limit("decel", nc, 1.0, t1))
+        p3 = sel.bias / np.sqrt(acc * dec)
+    ref = g.limits["pt_speed_limiter"] / 1.03
+    vals = {"pt_speed": ref - error, "tit": 1400.0, "hp_speed": nc * np.sqrt(theta),
+            "p3": p3, "T1": t1}
+    return np.array([ref] + [vals[s] for s in sel.signal_names]
+                    + [g.limits[n] for n in sel.names[1:]])
+
+
+@governor_group
+def test_governor_export_carries_the_schedule_table(governor_export, governor_table):
+    """The exported governor is the scheduled one: its table is the shipped artifact's,
+    written as static const arrays, and governor.selection.json records it."""
+    law, files = governor_export
+    gov = law.law.selection.governor_schedule
+    assert gov is not None
+    speeds, kp, ki = governor_table
+    assert np.array_equal(gov.speeds, speeds) and np.array_equal(gov.kp, kp)
+    assert np.array_equal(gov.ki, ki)
+    c = files["turboctl_governor.c"]
+    n = len(speeds)
+    for name in ("governor_speed", "governor_kp", "governor_ki"):
+        assert f"static const turboctl_real {name}[{n}]" in c
+    sel_json = json.loads(files["governor.selection.json"])
+    assert sel_json["governor_schedule"]["kp"] == list(kp)
+    # the fixed-gain law stays exportable (a schedule of None): no table in its C
+    fixed = ce.governor_law(law.law.selection, law.limits, law.law.sample_time,
+                            law.law.method, governor_schedule=None)
+    assert fixed.law.selection.governor_schedule is None
+    assert "governor_kp" not in ce.generate(fixed)["turboctl_governor.c"]
+
+
+@governor_group
+@pytest.mark.parametrize("rpm, t1", [(36000.0, 288.15), (42000.0, 243.15),
+                                     (39000.0, 323.15), (44321.0, 268.65),
+                                     (33000.0, 288.15), (48500.0, 243.15)])
+def test_scheduled_governor_gains_against_the_artifact(governor_export, governor_table,
+                                                       rpm, t1):
+    """At grid points, off-grid and beyond both ends (clamped), the C law's first two
+    commands at a held PT error ``e`` give ``kp``, ``ki`` of the artifact's table
+    (linear between breakpoints, end values outside) times ``1 / sqrt(theta)``:
+    ``w_1 = w_0 + (kp + ki T/2) f e``, ``w_2 - w_1 = ki T f e``."""
+    law, files = governor_export
+    speeds, kp_t, ki_t = governor_table
+    sel, dt = law.law.selection, law.law.sample_time
+    nc = rpm * RPM
+    c = float(np.clip(nc, speeds[0], speeds[-1]))
+    f = 1.0 / np.sqrt(t1 / 288.15)
+    want_kp, want_ki = np.interp(c, speeds, kp_t) * f, np.interp(c, speeds, ki_t) * f
+    e = 5.0
+    row = _governor_row(law, nc=nc, t1=t1, error=e)
+    py, sel_py = ce.law_outputs(law, np.array([row, row]))
+    assert list(sel_py) == [0, 0]   # the governor is selected (else nothing is tested)
+    clib = ce.CLaw(law, ce.build_library(files, "governor"))
+    clib.init()
+    w1, k1 = clib.step(row)
+    w2, k2 = clib.step(row)
+    assert (k1, k2) == (0, 0)
+    assert (w1 - sel.bias) / (f * e) == pytest.approx((want_kp + 0.5 * dt * want_ki) / f,
+                                                      rel=1e-9)
+    assert (w2 - w1) / (dt * e) == pytest.approx(want_ki, rel=1e-6)
+    assert [w1, w2] == pytest.approx(list(py), rel=1e-12)
+
+
+@governor_group
+def test_scheduled_governor_sweep_matches_the_python_law(governor_export):
+    """Back to back while the corrected HP speed sweeps the table and beyond both ends
+    (33,000-49,000 rpm, cold and hot days) under a moving PT error: double within 1e-12
+    relative with the same selected loop, float within 1e-5 of the fuel range; the
+    scheduled gains matter (the fixed-gain law differs)."""
+    law, files = governor_export
+    n = 1500
+    rows = []
+    for k in range(n):
+        t1 = 248.15 if k < n // 2 else 318.15
+        top = 49000.0 if t1 < 288 else 44000.0   # the hot day's HP speed under its limit
+        rpm = 33000.0 + (top - 33000.0) * ((k % (n // 2)) / (n // 2))
+        rows.append(_governor_row(law, nc=rpm * RPM, t1=t1,
+                                  error=3.0 * np.sin(k / 60.0), p3=1.6e6))
+    inputs = np.array(rows)
+    py, selected = ce.law_outputs(law, inputs)
+    assert np.mean(selected == 0) > 0.5
+    double = ce.verify(law, files, inputs=inputs)
+    assert double["error"] <= 1e-12 and double["flag_mismatches"] == 0, double
+    single = ce.verify(law, files, inputs=inputs, float_build=True)
+    assert single["error"] <= 1e-5, single
+    fixed = ce.governor_law(law.law.selection, law.limits, law.law.sample_time,
+                            law.law.method, governor_schedule=None)
+    py_fixed, _ = ce.law_outputs(fixed, inputs)
+    assert np.max(np.abs(py_fixed - py)) > 1e-6
