@@ -230,10 +230,14 @@ def main(argv=None) -> int:
         match = ce.verify(law, files)["error"]
         t0 = time.perf_counter()
         if loop == "governor":
+            # the sampled engine loop of validation.engine_closed_loop runs the fixed-gain
+            # governor: compare it with the fixed-gain export (the same generator)
+            fixed = ce.governor_law(outer["selection"], outer["limits"], ecu.sample_time,
+                                    ecu.discretization, governor_schedule=None)
             cl = "skipped" if args.quick else (
                 "{pt_speed:.1e} / {fuel_demand:.1e} (PT speed moved {pt_speed_excursion:.3g}"
                 " rad/s, demand {fuel_demand_excursion:.3g} kg/s)").format(
-                    **governor_closed_loop(law, files))
+                    **governor_closed_loop(fixed, ce.export_files(fixed, 1000)))
         else:
             cl = f"{position_closed_loop(loop, law, files):.1e}"
         print(f"{loop:10s} {td:12.3f} {tf:12.3f} {match:16.2e} {cl:>14s}"
