@@ -1,0 +1,737 @@
+"""Robustness of the shipped loops: Monte Carlo over parameter uncertainty, sensitivity,
+worst case.
+
+For a loop (``igv``, ``pts``, ``fcu``, ``governor``) and its plant's uncertainty file
+(:mod:`plants.uncertainty`), each sample ``i`` of a run seeded ``s``:
+
+1. draws its values from ``SeedSequence(s, spawn_key=(i,))`` (reproducible alone: see
+   :func:`evaluate_sample`), giving the plant's parameters and the operating conditions;
+2. trims the sampled plant at the sample's own scheduling point (its supply pressure,
+   stroke, pump speed, fuel fraction...) and linearizes it exactly;
+3. evaluates the designed controller as shipped (the gain schedule at that point;
+   ``design/data/<loop>-full.schedule.json``; the governor: tuned at rated power to its
+   default spec, as ``turboctl design --loop governor`` on the engine plant): PM, GM, disk
+   margin, bandwidth, peak sensitivity ``Ms``, overshoot, settling time, steady-state and
+   load errors on the exactly sampled loop (:class:`design.analysis.FastLoopEvaluator`);
+4. runs a small closed-loop step on the sampled nonlinear plant under the sampled ECU
+   (:func:`validation.closed_loop.compare_step`; not for the governor);
+5. checks the loop's spec (``design.tuning.spec_table``) and two nonlinear checks.
+
+Samples run on :func:`linearize.executor.run_samples` (all cores, or a Dask cluster),
+cached in the output folder. The run's summary (:class:`RobustResult`): yield per check
+and overall with a 95 % Clopper-Pearson interval, the worst sample, the distributions,
+a sensitivity ranking (central differences of the metrics at nominal, cross-checked by a
+linear regression on the samples), and the worst case over the uncertainty box
+(:func:`worst_case`). Nothing here knows a loop by name beyond :data:`LOOP_PLANTS`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from linearize.executor import SampleCache, run_samples
+from plants.parameters import data_path
+from plants.uncertainty import OperatingVariable, UncertaintySet, load_uncertainty
+
+from .errors import DataError
+
+__all__ = ["LOOP_PLANTS", "RobustContext", "RobustResult", "SampleTask", "evaluate_sample",
+           "robust_run", "inputs_hash", "clopper_pearson", "sensitivity", "worst_case",
+           "is_robust_folder", "write_marker", "ROBUST_FORMAT", "ROBUST_MARKER",
+           "robust_context", "MAX_SAMPLES", "METRICS"]
+
+#: the loops and the plant whose uncertainty file they read
+LOOP_PLANTS = {"igv": "igv", "pts": "pts", "fcu": "fcu", "governor": "engine"}
+ROBUST_FORMAT = "turboctl-robust/1"
+ROBUST_MARKER = ".turboctl-robust"
+#: the files a robust folder may hold (anything else: someone added it)
+_OUTPUTS = ("samples.jsonl", "robust.json", "samples.csv", "sensitivity.csv",
+            "histograms.png", "cdf.png", ROBUST_MARKER)
+#: a sample count beyond which the cache alone outgrows the memory budget (1 kB a sample)
+MAX_SAMPLES = 1_000_000
+#: the metrics summarised (key, label, unit)
+METRICS = (("phase_margin_deg", "phase margin", "deg"),
+           ("gain_margin_db", "gain margin", "dB"),
+           ("disk_margin", "disk margin", "-"),
+           ("bandwidth_hz", "bandwidth", "Hz"),
+           ("sensitivity_peak", "Ms", "-"),
+           ("overshoot_pct", "overshoot", "%"),
+           ("settling_time_s", "settling time", "s"),
+           ("steady_state_error", "steady-state error", "-"),
+           ("nonlinear_overshoot_pct", "nonlinear overshoot", "%"),
+           ("nonlinear_steady_state_error_pct", "nonlinear steady error", "% of step"))
+#: nonlinear step checks: overshoot within the report's 2 % pts of the spec's, and the
+#: report's steady-state error bound (docs/validation.md)
+NONLINEAR_OVERSHOOT_TOLERANCE = 2.0
+NONLINEAR_STEADY_ERROR_PCT = 1.0
+
+
+# ----------------------------------------------------------------------- the context
+@dataclass(frozen=True)
+class RobustContext:
+    """Everything a worker needs to evaluate a sample (picklable, hashable)."""
+
+    loop: str
+    uncertainty: str            # path of the uncertainty file
+    seed: int
+    artifact: str | None = None   # a schedule or design artifact (None: shipped/tuned)
+    governor_design: str | None = None   # JSON of the governor's tuned design
+    nonlinear: bool = True
+    step_duration: float | None = None
+
+
+def _operating_variables(definition, plant) -> dict:
+    out = {}
+    for var in definition.scheduling:
+        lo, hi = var.interval
+        low, high = (-math.inf if lo is None else lo), (math.inf if hi is None else hi)
+        if var.signal is not None and var.signal in plant.input_names + plant.state_names:
+            sig = plant.signal(var.signal)
+            scale = var.scale(plant)
+            if sig.low is not None:
+                low = max(low, sig.low / scale)
+            if sig.high is not None:
+                high = min(high, sig.high / scale)
+        nominal = var.default_value(plant)
+        if nominal is None:
+            nominal = 1.0 if var.name == "fuel_fraction" else 0.5 * (low + high)
+        out[var.name] = OperatingVariable(var.name, var.unit, var.display_unit or var.unit,
+                                          low, high, float(nominal))
+    return out
+
+
+def _check_loop(loop: str) -> None:
+    if loop not in LOOP_PLANTS:
+        from plants.suggest import did_you_mean
+
+        raise DataError(f"robust: unknown loop {loop!r}{did_you_mean(loop, LOOP_PLANTS)}"
+                              f"; one of {', '.join(LOOP_PLANTS)}")
+
+
+def _governor_design():
+    """The governor as designed: tuned at rated power to its default spec, PI, on the
+    engine plant with the FCU loop as a lag (``turboctl design --loop governor`` on the
+    engine)."""
+    from design.governor import governor_loop_from_plant
+    from design.registry import default_spec
+    from design.tuning import tune
+
+    return tune(governor_loop_from_plant({"fuel_fraction": 1.0}), default_spec("governor"), "pi")
+
+
+def robust_context(loop: str, uncertainty: str | None = None, seed: int = 0,
+                   artifact: str | None = None, nonlinear: bool = True,
+                   step_duration: float | None = None) -> RobustContext:
+    """Check the inputs (loop, uncertainty file, artifact) and build the context; the
+    governor's design is tuned here, once."""
+    _check_loop(loop)
+    from design.artifacts import default_artifact_path, load_artifact
+    from design.registry import loop_definition
+
+    definition = loop_definition(loop)
+    plant = definition.load_plant()
+    path = str(uncertainty) if uncertainty else str(data_path(f"{LOOP_PLANTS[loop]}"
+                                                              f".uncertainty.toml"))
+    load_uncertainty(plant, path, operating=_operating_variables(definition, plant))
+    gov = None
+    if artifact is not None:
+        load_artifact(artifact, loop=loop)
+        artifact = str(Path(artifact).resolve())
+    elif loop == "governor":
+        from design.serialize import design_to_dict
+
+        gov = json.dumps(design_to_dict(_governor_design()), sort_keys=True)
+    else:
+        artifact = str(default_artifact_path(loop, "schedule", "full"))
+    if not isinstance(seed, int) or not 0 <= seed < 2**63:
+        raise DataError(f"robust: seed {seed!r} must be an integer in [0, 2**63)")
+    return RobustContext(loop, path, int(seed), artifact, gov, bool(nonlinear), step_duration)
+
+
+def _sha(path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def inputs_hash(ctx: RobustContext, n: int) -> str:
+    """SHA-256 of what a run's samples depend on: the loop, the plant's shipped parameter
+    files, the uncertainty file, the design artifact (or the governor's design), the
+    seed, the sample count and the evaluation options."""
+    plant = LOOP_PLANTS[ctx.loop]
+    files = {"uncertainty": _sha(ctx.uncertainty), "parameters": _sha(data_path(f"{plant}.toml"))}
+    if ctx.artifact:
+        files["artifact"] = _sha(ctx.artifact)
+    doc = {"loop": ctx.loop, "files": files, "governor_design": ctx.governor_design,
+           "seed": ctx.seed, "samples": int(n), "nonlinear": ctx.nonlinear,
+           "step_duration": ctx.step_duration}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+
+
+# ------------------------------------------------------------------------ evaluation
+def _fast_evaluator(loop, load_step: float, load_time: float, n: int = 500):
+    """:class:`design.analysis.FastLoopEvaluator` of ``loop`` with the discrete plant's
+    frequency responses computed by one batched solve over the grid (the same
+    ``C (zI - A)^-1 B + D``; python-control's ``horner`` solves frequency by frequency in
+    Python, 100 ms a loop, which would be most of a sample's cost)."""
+    from design.analysis import FastLoopEvaluator, frequency_grid
+
+    fe = FastLoopEvaluator.__new__(FastLoopEvaluator)
+    fe.loop, fe.load_step, fe.load_time = loop, load_step, load_time
+    pd = loop.discrete_plant()
+    fe.dt = pd.dt
+    fe.a, fe.b, fe.c, fe.d = pd.A, pd.B, pd.C, pd.D
+    fe.w = frequency_grid(loop, n, True)
+    fe.z = np.exp(1j * fe.w * fe.dt)
+    nx = fe.a.shape[0]
+    resolvent = fe.z[:, None, None] * np.eye(nx) - fe.a[None, :, :]
+    xb = np.linalg.solve(resolvent, np.broadcast_to(fe.b[:, :1], (len(fe.z), nx, 1)))
+    col = np.einsum("ij,kjl->kil", fe.c, xb)[:, :, 0] + fe.d[:, 0]
+    fe.p_pos, fe.p_meas = col[:, 0], col[:, 1]
+    fe.k_ref = 1.0 if loop.unity_sensor else loop.sensor.gain
+    fe.sign = loop.sign
+    fe.method = loop.ecu.discretization
+    return fe
+
+
+def _definition_loop(definition, plant, op):
+    """The loop of ``definition`` at the trimmed ``op`` (what
+    :func:`design.plant_loops.definition_loop` builds, without trimming again)."""
+    from design.loops import FeedbackLoop
+    from design.plant_loops import loop_ecu, loop_sensor
+    from linearize import linearize
+
+    d = definition
+    inputs = [d.actuator] + ([d.disturbance] if d.disturbance else [])
+    sys = linearize(plant, op, inputs=inputs, outputs=[d.output])
+    return FeedbackLoop(d.name, sys, actuator=d.actuator, output=d.output,
+                        disturbance=d.disturbance, sensor=loop_sensor(d, plant),
+                        ecu=loop_ecu(d, plant), bias=float(op.input(d.actuator)),
+                        operating_point=d.point_values(plant, op), output_unit=d.output_unit,
+                        actuator_unit=d.actuator_unit, disturbance_unit=d.disturbance_unit,
+                        measurement=d.sensor.measurement)
+
+
+class _Evaluator:
+    """A loop's sample evaluation, built once per process (plant, schedule, spec)."""
+
+    def __init__(self, ctx: RobustContext):
+        from design.artifacts import design_from_dict, load_artifact
+        from design.registry import loop_definition
+        from design.scheduling import GainSchedule
+
+        self.ctx = ctx
+        self.definition = loop_definition(ctx.loop)
+        self.plant = self.definition.load_plant()
+        self.uncertainty: UncertaintySet = load_uncertainty(
+            self.plant, ctx.uncertainty,
+            operating=_operating_variables(self.definition, self.plant))
+        self.schedule = self.fixed = None
+        if ctx.governor_design is not None:
+            design = design_from_dict(json.loads(ctx.governor_design), "governor design")
+        else:
+            design = load_artifact(ctx.artifact, loop=ctx.loop)
+        if isinstance(design, GainSchedule):
+            self.schedule = design
+            self.spec = design.spec
+        else:
+            self.fixed = design.controller
+            self.spec = design.spec
+
+    def point(self, operating: dict) -> dict:
+        out = {}
+        for var in self.definition.scheduling:
+            if var.name in operating:
+                out[var.name] = operating[var.name]
+        if self.ctx.loop == "governor":
+            out = {"fuel_fraction": operating.get("fuel_fraction", 1.0)}
+        return out
+
+    def controller(self, point):
+        if self.fixed is not None:
+            return self.fixed
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return self.schedule.controller_at(point, warn=False)
+
+    def evaluate(self, values, nonlinear: bool | None = None) -> dict:
+        """Metrics and checks of the loop at the sample ``values`` (SI, the uncertainty
+        set's order)."""
+        from design.tuning import spec_table
+
+        overrides, operating = self.uncertainty.realize(values, self.plant.params)
+        plant = self.plant.with_params(overrides)
+        point = self.point(operating)
+        ctrl = self.controller(point)
+        if self.ctx.loop == "governor":
+            from design.governor import governor_loop_from_plant
+
+            loop = governor_loop_from_plant(point, plant=plant)
+            op = None
+        else:
+            from design.plant_loops import operating_point
+
+            _plant, op = operating_point(self.definition, point, plant=plant)
+            loop = _definition_loop(self.definition, plant, op)
+        loop = loop.with_controller(ctrl)
+        fe = _fast_evaluator(loop, self.spec.load_step, self.spec.load_time)
+        m = fe.metrics(ctrl)
+        numd, dend = fe.controller_discrete(ctrl)
+        lz = np.polyval(numd, fe.z) / np.polyval(dend, fe.z) * fe.p_meas
+        m["sensitivity_peak"] = float(np.max(np.abs(1.0 / (1.0 + lz))))
+        checks = {r.name: bool(r.met) for r in spec_table(self.spec, m, loop.output_unit)}
+        run_nl = self.ctx.nonlinear if nonlinear is None else nonlinear
+        if run_nl and op is not None:
+            from .closed_loop import compare_step
+
+            class _Design:  # the pieces compare_step reads from a design
+                pass
+
+            d = _Design()
+            d.loop, d.controller = loop, ctrl
+            cases = self.definition.validation
+            size = cases.small_step(plant, point)
+            duration = self.ctx.step_duration or cases.step_duration
+            step = compare_step(plant, op, d, None, size, duration)
+            nl = step.nonlinear
+            m["nonlinear_overshoot_pct"] = float(nl["overshoot_pct"])
+            m["nonlinear_settling_time_s"] = float(nl["settling_time_s"])
+            m["nonlinear_steady_state_error_pct"] = float(nl["steady_state_error_pct"])
+            limit = (self.spec.overshoot_pct if self.spec.overshoot_pct is not None
+                     else m["overshoot_pct"]) + NONLINEAR_OVERSHOOT_TOLERANCE
+            checks["nonlinear_overshoot"] = bool(m["nonlinear_overshoot_pct"] <= limit)
+            checks["nonlinear_steady_state_error"] = bool(
+                m["nonlinear_steady_state_error_pct"] <= NONLINEAR_STEADY_ERROR_PCT)
+        metrics = {k: (bool(v) if isinstance(v, (bool, np.bool_)) else float(v))
+                   for k, v in m.items()}
+        return {"values": self.uncertainty.as_dict(values), "metrics": metrics,
+                "checks": checks, "passed": all(checks.values())}
+
+
+_EVALUATORS: dict = {}
+
+
+def _evaluator(ctx: RobustContext) -> _Evaluator:
+    ev = _EVALUATORS.get(ctx)
+    if ev is None:
+        ev = _EVALUATORS[ctx] = _Evaluator(ctx)
+    return ev
+
+
+def evaluate_sample(ctx: RobustContext, index: int) -> dict:
+    """Sample ``index`` of the run ``ctx``, alone: the same result whether computed in
+    a run of any size on any backend, or here (how a worst sample is reproduced)."""
+    ev = _evaluator(ctx)
+    return ev.evaluate(ev.uncertainty.sample(ctx.seed, index))
+
+
+@dataclass(frozen=True)
+class SampleTask:
+    """``task(index)`` for the executor (picklable: the context only)."""
+
+    ctx: RobustContext
+
+    def __call__(self, index: int) -> dict:
+        return evaluate_sample(self.ctx, index)
+
+
+# ------------------------------------------------------------------------- statistics
+def clopper_pearson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Exact (Clopper-Pearson) interval of a binomial proportion ``k/n``: the beta
+    quantiles ``B(a/2; k, n-k+1)`` and ``B(1-a/2; k+1, n-k)``; conservative (coverage at
+    least ``confidence`` for every true yield)."""
+    from scipy.stats import beta
+
+    if n <= 0:
+        return 0.0, 1.0
+    a = 1.0 - confidence
+    lo = 0.0 if k == 0 else float(beta.ppf(a / 2, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - a / 2, k + 1, n - k))
+    return lo, hi
+
+
+def _finite(v) -> float | None:
+    return float(v) if v is not None and math.isfinite(v) else None
+
+
+@dataclass
+class RobustResult:
+    """The summary of a run (see the module notes); :meth:`to_dict` is ``robust.json``."""
+
+    loop: str
+    seed: int
+    samples: int
+    uncertainty: UncertaintySet
+    outcomes: list
+    spec: dict
+    yield_target: float
+    yields: dict = field(default_factory=dict)
+    sensitivity: list = field(default_factory=list)
+    worst_case: dict | None = None
+
+    @property
+    def failed(self) -> list:
+        return [o for o in self.outcomes if not o.ok]
+
+    @property
+    def overall_yield(self) -> float:
+        return self.yields["overall"]["yield"]
+
+    @property
+    def passed(self) -> bool:
+        return self.overall_yield >= self.yield_target
+
+    def metric_values(self, key: str) -> np.ndarray:
+        return np.array([o.result["metrics"].get(key, math.nan) for o in self.outcomes if o.ok],
+                        dtype=float)
+
+    def worst_sample(self, key: str = "disk_margin"):
+        ok = [o for o in self.outcomes if o.ok and key in o.result["metrics"]]
+        if not ok:
+            return None
+        return min(ok, key=lambda o: (o.result["metrics"][key], o.index))
+
+    def distributions(self) -> dict:
+        out = {}
+        for key, label, unit in METRICS:
+            v = self.metric_values(key)
+            v = v[np.isfinite(v)]
+            if v.size == 0:
+                continue
+            out[key] = {"label": label, "unit": unit, "min": float(v.min()),
+                        "p05": float(np.percentile(v, 5)), "median": float(np.median(v)),
+                        "p95": float(np.percentile(v, 95)), "max": float(v.max())}
+        return out
+
+    def to_dict(self) -> dict:
+        worst = {}
+        for key in ("disk_margin", "phase_margin_deg", "gain_margin_db"):
+            w = self.worst_sample(key)
+            if w is not None:
+                worst[key] = {"index": w.index, "seed": self.seed,
+                              "value": w.result["metrics"][key],
+                              "parameters": self.uncertainty.display(
+                                  [w.result["values"][n] for n in self.uncertainty.names]),
+                              "passed": w.result["passed"]}
+        return {
+            "format": ROBUST_FORMAT, "loop": self.loop, "seed": self.seed,
+            "samples": self.samples, "uncertainty_file": self.uncertainty.source,
+            "uncertainty": self.uncertainty.table(), "spec": self.spec,
+            "yield_target": self.yield_target, "passed": self.passed,
+            "yields": self.yields,
+            "failed_samples": {"count": len(self.failed),
+                               "samples": [{"index": o.index, "reason": o.reason}
+                                           for o in self.failed[:100]]},
+            "distributions": self.distributions(), "worst_samples": worst,
+            "sensitivity": self.sensitivity, "worst_case": self.worst_case,
+            "reproduce": "validation.robust.evaluate_sample(ctx, index) with the run's "
+                         "loop, uncertainty file and seed",
+        }
+
+    def samples_csv(self) -> str:
+        """One row per sample: index, values (display units), metrics, checks, reason."""
+        names = self.uncertainty.names
+        units = {e.name: e.display_unit for e in self.uncertainty.entries}
+        mkeys = sorted({k for o in self.outcomes if o.ok for k in o.result["metrics"]
+                        if not isinstance(o.result["metrics"][k], bool)})
+        ckeys = sorted({k for o in self.outcomes if o.ok for k in o.result["checks"]})
+        buf = io.StringIO()
+        head = (["index"] + [f"{n} [{units[n]}]" if units[n] else n for n in names] + mkeys
+                + [f"check_{c}" for c in ckeys] + ["passed", "reason"])
+        buf.write(",".join(head) + "\n")
+        for o in self.outcomes:
+            vals = self.uncertainty.display(self.uncertainty.sample(self.seed, o.index))
+            row = [str(o.index)] + [repr(float(vals[n])) for n in names]
+            if o.ok:
+                row += [repr(float(o.result["metrics"].get(k, math.nan))) for k in mkeys]
+                row += [str(int(o.result["checks"].get(c, False))) for c in ckeys]
+                row += [str(int(o.result["passed"])), ""]
+            else:
+                row += [""] * (len(mkeys) + len(ckeys)) + ["0", '"' + o.reason.replace(
+                    '"', "'") + '"']
+            buf.write(",".join(row) + "\n")
+        return buf.getvalue()
+
+    def sensitivity_csv(self) -> str:
+        buf = io.StringIO()
+        buf.write("rank,parameter,metric,unit,effect_finite_difference,effect_regression\n")
+        for r in self.sensitivity:
+            fd = "" if r["finite_difference"] is None else repr(r["finite_difference"])
+            rg = "" if r["regression"] is None else repr(r["regression"])
+            buf.write(f"{r['rank']},{r['parameter']},{r['metric']},{r['unit']},{fd},{rg}\n")
+        return buf.getvalue()
+
+    def figures(self) -> dict:
+        """``{"histograms": fig, "cdf": fig}`` (matplotlib, not yet saved)."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from matplotlib.figure import Figure
+
+        keys = [k for k in METRICS if np.isfinite(self.metric_values(k[0])).any()]
+        figs = {}
+        for kind in ("histograms", "cdf"):
+            fig = Figure(figsize=(12, 2.6 * math.ceil(len(keys) / 4)))
+            for j, (key, label, unit) in enumerate(keys):
+                ax = fig.add_subplot(math.ceil(len(keys) / 4), 4, j + 1)
+                v = self.metric_values(key)
+                v = np.sort(v[np.isfinite(v)])
+                if kind == "histograms":
+                    ax.hist(v, bins=min(40, max(5, v.size // 10)), color="C0")
+                else:
+                    ax.step(v, np.arange(1, v.size + 1) / v.size, where="post")
+                    ax.set_ylim(0, 1)
+                lim = _spec_limit(self.spec, key)
+                if lim is not None:
+                    ax.axvline(lim, color="C3", ls="--", lw=1)
+                ax.set_title(f"{label} [{unit}]", fontsize=9)
+                ax.tick_params(labelsize=8)
+            fig.suptitle(f"{self.loop}: {self.samples} samples, seed {self.seed} "
+                         f"(red: spec limit)", fontsize=10)
+            fig.tight_layout()
+            figs[kind] = fig
+        return figs
+
+
+def _spec_limit(spec: dict, key: str):
+    mapping = {"phase_margin_deg": ("phase_margin_deg", 1.0),
+               "gain_margin_db": ("gain_margin_db", 1.0), "disk_margin": ("disk_margin", 1.0),
+               "bandwidth_hz": ("bandwidth", 1 / (2 * math.pi)),
+               "overshoot_pct": ("overshoot_pct", 1.0), "settling_time_s": ("settling_time", 1.0),
+               "steady_state_error": ("steady_state_error", 1.0)}
+    if key not in mapping or spec.get(mapping[key][0]) is None:
+        return None
+    return spec[mapping[key][0]] * mapping[key][1]
+
+
+def _yields(outcomes, confidence: float = 0.95) -> dict:
+    n = len(outcomes)
+    names = sorted({c for o in outcomes if o.ok for c in o.result["checks"]})
+    out = {}
+    for c in names:
+        k = sum(1 for o in outcomes if o.ok and o.result["checks"].get(c, False))
+        lo, hi = clopper_pearson(k, n, confidence)
+        out[c] = {"passed": k, "samples": n, "yield": k / n if n else 0.0,
+                  "interval": [lo, hi]}
+    k = sum(1 for o in outcomes if o.ok and o.result["passed"])
+    lo, hi = clopper_pearson(k, n, confidence)
+    out["overall"] = {"passed": k, "samples": n, "yield": k / n if n else 0.0,
+                      "interval": [lo, hi], "failed_samples": sum(not o.ok for o in outcomes),
+                      "confidence": confidence, "method": "Clopper-Pearson"}
+    return out
+
+
+# ------------------------------------------------------------------------ sensitivity
+SENSITIVITY_METRICS = ("disk_margin", "phase_margin_deg", "gain_margin_db", "bandwidth_hz")
+
+
+def sensitivity(ctx: RobustContext, outcomes=(), metrics=SENSITIVITY_METRICS,
+                step: float = 0.05) -> list[dict]:
+    """Which uncertain quantities cost the most margin.
+
+    For each metric and each quantity: the change of the metric across the quantity's
+    half box, ``dm/dx * (hi - lo)/2``, by central differences at nominal (step ``step``
+    of the half box, linear evaluation), and the same effect from a least-squares fit of
+    the metric on the samples' values scaled to the half box (the cross-check: the two
+    agree where the metric is close to linear over the box). Ranked per metric by the
+    finite-difference effect's magnitude."""
+    ev = _evaluator(ctx)
+    u = ev.uncertainty
+    nominal = u.nominal()
+    lo, hi = u.box()
+    half = 0.5 * (hi - lo)
+    base = ev.evaluate(nominal, nonlinear=False)["metrics"]
+    fd = {m: np.full(len(u), math.nan) for m in metrics}
+    for j in range(len(u)):
+        if half[j] <= 0:
+            continue
+        h = step * half[j]
+        xp, xm = nominal.copy(), nominal.copy()
+        xp[j] = min(nominal[j] + h, hi[j])
+        xm[j] = max(nominal[j] - h, lo[j])
+        try:
+            mp = ev.evaluate(xp, nonlinear=False)["metrics"]
+            mm = ev.evaluate(xm, nonlinear=False)["metrics"]
+        except Exception:  # a quantity whose step fails to trim: no derivative
+            continue
+        for m in metrics:
+            if m in mp and m in mm:
+                fd[m][j] = (mp[m] - mm[m]) / (xp[j] - xm[j]) * half[j]
+    ok = [o for o in outcomes if o.ok]
+    reg = {m: [None] * len(u) for m in metrics}
+    if len(ok) > len(u) + 2:
+        scale = np.where(half > 0, half, 1.0)
+        x = np.array([[o.result["values"][n] for n in u.names] for o in ok])
+        x = (x - nominal) / scale
+        a = np.column_stack([np.ones(len(ok)), x])
+        for m in metrics:
+            y = np.array([o.result["metrics"].get(m, math.nan) for o in ok], dtype=float)
+            keep = np.isfinite(y)
+            if keep.sum() > len(u) + 2:
+                coef = np.linalg.lstsq(a[keep], y[keep], rcond=None)[0]
+                reg[m] = [float(c) for c in coef[1:]]
+    units = dict((k, unit) for k, _l, unit in METRICS)
+    rows = []
+    for m in metrics:
+        if m not in base:
+            continue
+        order = sorted(range(len(u)), key=lambda j: -abs(fd[m][j]) if math.isfinite(fd[m][j])
+                       else 0.0)
+        for rank, j in enumerate(order, 1):
+            rows.append({"metric": m, "unit": units.get(m, ""), "rank": rank,
+                         "parameter": u.names[j], "nominal_metric": _finite(base[m]),
+                         "finite_difference": _finite(fd[m][j]),
+                         "regression": None if reg[m][j] is None else _finite(reg[m][j])})
+    return rows
+
+
+# ------------------------------------------------------------------------- worst case
+def worst_case(ctx: RobustContext, outcomes=(), objective: str = "disk_margin",
+               starts_from_samples: int = 3, random_starts: int = 2,
+               budget: int = 400) -> dict:
+    """The smallest ``objective`` over the uncertainty box (the tolerance boxes and
+    +-3 sigma ranges, :attr:`plants.uncertainty.Uncertain.box`).
+
+    L-BFGS-B (scipy, forward differences) in the box scaled to the unit cube, started
+    from the ``starts_from_samples`` worst Monte Carlo samples and ``random_starts``
+    points drawn from ``ctx.seed``, with at most ``budget`` linear evaluations in all; the
+    best point seen (a start included, so never worse than the worst sample) is then
+    checked with the nonlinear step. Returns its values, metrics and checks, and the
+    Monte Carlo minimum for comparison."""
+    from scipy.optimize import minimize
+
+    ev = _evaluator(ctx)
+    u = ev.uncertainty
+    lo, hi = u.box()
+    span = np.where(hi > lo, hi - lo, 1.0)
+    best = {"value": math.inf, "x": None}
+    count = [0]
+
+    class _Budget(Exception):
+        pass
+
+    def f(z):
+        if count[0] >= budget:
+            raise _Budget
+        count[0] += 1
+        x = lo + np.clip(z, 0.0, 1.0) * span
+        try:
+            v = float(ev.evaluate(x, nonlinear=False)["metrics"][objective])
+        except Exception:
+            return 1e6  # a point that does not trim is not a margin
+        if not math.isfinite(v):
+            v = 1e6
+        if v < best["value"]:
+            best.update(value=v, x=x.copy())
+        return v
+
+    ok = sorted((o for o in outcomes if o.ok and objective in o.result["metrics"]),
+                key=lambda o: (o.result["metrics"][objective], o.index))
+    mc_min = ok[0].result["metrics"][objective] if ok else None
+    starts = [np.array([o.result["values"][n] for n in u.names]) for o in
+              ok[:starts_from_samples]]
+    rng = np.random.default_rng(np.random.SeedSequence(ctx.seed, spawn_key=(2**32,)))
+    starts += [lo + rng.random(len(u)) * span for _ in range(random_starts)]
+    if not starts:
+        starts = [u.nominal()]
+    runs = []
+    per_start = max(2 * (len(u) + 1), budget // len(starts))
+    for x0 in starts:
+        if count[0] >= budget:
+            break
+        z0 = (np.asarray(x0) - lo) / span
+        before = count[0]
+        try:
+            minimize(f, z0, method="L-BFGS-B", bounds=[(0.0, 1.0)] * len(u),
+                     options={"maxfun": per_start, "eps": 1e-4, "maxiter": 50})
+        except _Budget:
+            pass
+        runs.append({"start": u.display(x0), "evaluations": count[0] - before})
+    if best["x"] is None:
+        return {"objective": objective, "found": False, "evaluations": count[0],
+                "monte_carlo_minimum": mc_min}
+    try:
+        check = ev.evaluate(best["x"], nonlinear=ctx.nonlinear)
+        reason = None
+    except Exception as exc:
+        check, reason = None, f"{type(exc).__name__}: {exc}"
+    return {"objective": objective, "found": True, "value": best["value"],
+            "parameters": u.display(best["x"]), "values_si": u.as_dict(best["x"]),
+            "evaluations": count[0], "starts": runs, "monte_carlo_minimum": mc_min,
+            "at_most_monte_carlo_minimum": mc_min is None or best["value"] <= mc_min,
+            "metrics": None if check is None else check["metrics"],
+            "checks": None if check is None else check["checks"],
+            "passed": None if check is None else check["passed"],
+            "nonlinear_check_error": reason}
+
+
+# ------------------------------------------------------------------------ the folder
+def is_robust_folder(folder) -> bool:
+    """A folder turboctl's ``robust`` wrote (its marker, and no file it does not write)."""
+    folder = Path(folder)
+    try:
+        marker = json.loads((folder / ROBUST_MARKER).read_text())
+    except (OSError, ValueError):
+        return False
+    if not isinstance(marker, dict) or marker.get("format") != ROBUST_FORMAT:
+        return False
+    return all(p.name in _OUTPUTS for p in folder.iterdir())
+
+
+def marker_hash(folder) -> str | None:
+    try:
+        return json.loads((Path(folder) / ROBUST_MARKER).read_text()).get("inputs")
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
+def write_marker(folder, digest: str) -> None:
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / ROBUST_MARKER).write_text(json.dumps({"format": ROBUST_FORMAT,
+                                                    "inputs": digest}) + "\n")
+
+
+def check_resume(folder, digest: str) -> None:
+    """Refuse a folder whose samples belong to other inputs (before computing)."""
+    folder = Path(folder)
+    if folder.is_dir() and (folder / ROBUST_MARKER).exists() and marker_hash(folder) != digest:
+        raise DataError(f"--out {folder}: holds a robust run of other inputs (loop, "
+                              f"plant, parameter or uncertainty file, design, seed or sample "
+                              f"count differ); give a new folder, or remove this one")
+
+
+# ----------------------------------------------------------------------------- a run
+def robust_run(ctx: RobustContext, n: int, *, out=None, jobs: int | None = None,
+               scheduler: str | None = None, progress=None, yield_target: float = 0.95,
+               worst: bool = True, worst_budget: int = 400, sensitivities: bool = True,
+               batch: int | None = None) -> RobustResult:
+    """Run ``n`` samples (cached in ``out/samples.jsonl`` when ``out`` is given; a rerun
+    resumes), then the yields, the sensitivity ranking and the worst case."""
+    if not isinstance(n, int) or not 1 <= n <= MAX_SAMPLES:
+        raise DataError(f"robust: --samples {n!r}: give 1 .. {MAX_SAMPLES}")
+    if not 0.0 <= yield_target <= 1.0:
+        raise DataError(f"robust: yield target {yield_target!r} must lie in [0, 1]")
+    cache = None
+    if out is not None:
+        digest = inputs_hash(ctx, n)
+        check_resume(out, digest)
+        write_marker(out, digest)
+        cache = SampleCache(Path(out) / "samples.jsonl", digest)
+    outcomes = run_samples(SampleTask(ctx), n, jobs=jobs, scheduler=scheduler, batch=batch,
+                           cache=cache, progress=progress)
+    ev = _evaluator(ctx)
+    result = RobustResult(ctx.loop, ctx.seed, n, ev.uncertainty, outcomes,
+                          ev.spec.to_dict(), yield_target)
+    result.yields = _yields(outcomes)
+    if sensitivities:
+        result.sensitivity = sensitivity(ctx, outcomes)
+    if worst:
+        result.worst_case = worst_case(ctx, outcomes, budget=worst_budget)
+    return result
