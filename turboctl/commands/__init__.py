@@ -4,4 +4,4 @@ A new command adds its module name to :data:`COMMANDS`.
 """
 
 COMMANDS = ["params", "simulate", "report", "trim", "linearize", "bode", "step", "static",
-            "modelset", "design", "schedule", "compare", "fit", "transient"]
+            "modelset", "design", "schedule", "compare", "fit", "transient", "robust"]
