@@ -162,7 +162,12 @@ class SampleCache:
     def append(self, outcomes: Iterable[SampleOutcome]) -> None:
         new = not self.path.exists()
         try:
-            with open(self.path, "a") as fh:
+            with open(self.path, "a+") as fh:
+                fh.seek(0, os.SEEK_END)
+                if fh.tell():  # after a line an interruption cut short: start a new one
+                    fh.seek(fh.tell() - 1)
+                    if fh.read(1) != "\n":
+                        fh.write("\n")
                 if new:
                     fh.write(json.dumps({"format": _CACHE_FORMAT,
                                          "inputs": self.inputs_hash}) + "\n")
@@ -224,7 +229,7 @@ def _dask(task, batches, address):
         raise SchedulerError(f"a scheduler was named ({address}) but dask.distributed is "
                              f"not installed: pip install 'dask[distributed]'") from exc
     try:
-        client = Client(address, timeout="10s", set_as_default=False)
+        client = Client(address, timeout="10s")
     except (OSError, TimeoutError) as exc:
         raise SchedulerError(f"cannot reach the Dask scheduler at {address} ({exc})") from None
     try:

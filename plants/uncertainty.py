@@ -333,7 +333,7 @@ def _check_keys(table: Mapping, allowed: Sequence[str], where: str) -> None:
 
 
 def _distribution(entry: Mapping, unit: str, nominal: float, low: float, high: float,
-                  where: str, display: str) -> Distribution:
+                  where: str, display: str, declared: str = "") -> Distribution:
     kind = entry.get("distribution")
     if kind not in DISTRIBUTIONS:
         raise ParameterError(f"{where}: distribution {kind!r} is not one of "
@@ -378,14 +378,17 @@ def _distribution(entry: Mapping, unit: str, nominal: float, low: float, high: f
         shown = format_value(from_si(nominal, unit, display))
         raise ParameterError(f"{where}: the nominal {shown} {display} lies outside "
                              f"[low, high]".replace("  ", " "))
-    # truncated to the declared range: a sample is always a valid value
+    # truncated to the declared range: a sample is always a valid value; bounds typed
+    # in the file (uniform, an explicit range) must lie inside it
+    typed = kind == "uniform" or "range" in entry
     if lo < low or hi > high:
-        if lo > high or hi < low:
+        if typed or lo > high or hi < low:
+            declared = declared or (f"[{format_value(from_si(low, unit, display))}, "
+                                    f"{format_value(from_si(high, unit, display))}] {display}")
             raise ParameterError(
                 f"{where}: the range [{format_value(from_si(lo, unit, display))}, "
-                f"{format_value(from_si(hi, unit, display))}] {display} lies outside the "
-                f"declared range [{format_value(from_si(low, unit, display))}, "
-                f"{format_value(from_si(high, unit, display))}] {display}".replace("  ", " "))
+                f"{format_value(from_si(hi, unit, display))}] {display} must lie inside the "
+                f"declared range {declared.rstrip()}".replace("  ", " "))
         lo, hi = max(lo, low), min(hi, high)
     return Distribution(kind, nominal, lo, hi, sigma)
 
@@ -414,7 +417,8 @@ def _parameter_entry(name, entry, pclass, params, where) -> Uncertain:
         lo = np.nextafter(lo, math.inf)
     if spec.high_open:
         hi = np.nextafter(hi, -math.inf)
-    dist = _distribution(entry, spec.unit, nominal, lo, hi, where, spec.display_unit)
+    dist = _distribution(entry, spec.unit, nominal, lo, hi, where, spec.display_unit,
+                         spec.range_text(display=True))
     prov, source = _provenance(entry, where)
     return Uncertain(name, "parameters", spec.unit, spec.display_unit, dist, prov, source)
 

@@ -87,6 +87,9 @@ def register(sub):
     p.add_argument("--worst-case-budget", type=int, default=400, metavar="EVALS",
                    help="linear evaluations of the worst-case search (0: skip it; "
                    "default %(default)s)")
+    p.add_argument("--no-sensitivity", action="store_true",
+                   help="skip the sensitivity ranking (2 linear evaluations per uncertain "
+                   "quantity)")
     p.add_argument("--no-nonlinear", action="store_true",
                    help="skip the nonlinear step of each sample (linear metrics only)")
     p.add_argument("--out", required=True, metavar="DIR",
@@ -110,7 +113,8 @@ def run(args):
     result = robust_run(ctx, args.samples, out=out, jobs=args.jobs, scheduler=scheduler,
                         progress=StderrProgress(f"robust {args.loop}"),
                         yield_target=args.yield_target,
-                        worst=args.worst_case_budget > 0, worst_budget=args.worst_case_budget)
+                        worst=args.worst_case_budget > 0, worst_budget=args.worst_case_budget,
+                        sensitivities=not args.no_sensitivity)
     data = result.to_dict()
     write_json(out / "robust.json", data, option="--out")
     write_csv(out / "samples.csv", result.samples_csv(), option="--out")
