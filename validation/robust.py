@@ -72,6 +72,8 @@ METRICS = (("phase_margin_deg", "phase margin", "deg"),
 #: report's steady-state error bound (docs/validation.md)
 NONLINEAR_OVERSHOOT_TOLERANCE = 2.0
 NONLINEAR_STEADY_ERROR_PCT = 1.0
+#: the nonlinear step's duration as a fraction of the loop's validation step duration
+ROBUST_STEP_FRACTION = 0.5
 
 
 # ----------------------------------------------------------------------- the context
@@ -297,7 +299,9 @@ class _Evaluator:
             d.loop, d.controller = loop, ctrl
             cases = self.definition.validation
             size = cases.small_step(plant, point)
-            duration = self.ctx.step_duration or cases.step_duration
+            # half the report's step: the step settles well within it (IGV: 0.11 of
+            # 0.2 s; FCU 30 of 75 ms), and the nonlinear step is most of a sample's cost
+            duration = self.ctx.step_duration or ROBUST_STEP_FRACTION * cases.step_duration
             step = compare_step(plant, op, d, None, size, duration)
             nl = step.nonlinear
             m["nonlinear_overshoot_pct"] = float(nl["overshoot_pct"])
