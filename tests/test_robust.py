@@ -251,3 +251,13 @@ def test_cli_robust_writes_and_resumes(tmp_path, monkeypatch, capsys):
     assert code == 2 and "other inputs" in err
     assert (out / "samples.jsonl").read_text().splitlines() == lines
     assert math.isfinite(data["yields"]["overall"]["yield"])
+
+
+def test_robust_tuning_is_no_worse_than_nominal_on_its_model_set():
+    from validation.robust import robust_tune
+
+    ctx = robust_context("pts", seed=0, nonlinear=False)
+    r = robust_tune(ctx, models=3, budget=12, validation=3)
+    assert r["structure"] == "p" and r["models"] == 4
+    assert r["robust"]["worst_slack_tuning_set"] >= r["nominal"]["worst_slack_tuning_set"]
+    assert r["nominal"]["gains"].keys() == r["robust"]["gains"].keys()

@@ -46,7 +46,7 @@ from .errors import DataError
 __all__ = ["LOOP_PLANTS", "RobustContext", "RobustResult", "SampleTask", "evaluate_sample",
            "robust_run", "inputs_hash", "clopper_pearson", "sensitivity", "worst_case",
            "is_robust_folder", "write_marker", "ROBUST_FORMAT", "ROBUST_MARKER",
-           "robust_context", "MAX_SAMPLES", "METRICS"]
+           "robust_context", "MAX_SAMPLES", "METRICS", "robust_tune", "spec_slack"]
 
 #: the loops and the plant whose uncertainty file they read
 LOOP_PLANTS = {"igv": "igv", "pts": "pts", "fcu": "fcu", "governor": "engine"}
@@ -262,15 +262,13 @@ class _Evaluator:
             warnings.simplefilter("ignore")
             return self.schedule.controller_at(point, warn=False)
 
-    def evaluate(self, values, nonlinear: bool | None = None) -> dict:
-        """Metrics and checks of the loop at the sample ``values`` (SI, the uncertainty
-        set's order)."""
-        from design.tuning import spec_table
-
+    def loop_at(self, values, controller=None):
+        """``(loop, plant, op, point)`` of the sample ``values`` with ``controller``
+        (default: the design's at the sample's point); ``op`` is None for the governor."""
         overrides, operating = self.uncertainty.realize(values, self.plant.params)
         plant = self.plant.with_params(overrides)
         point = self.point(operating)
-        ctrl = self.controller(point)
+        ctrl = controller if controller is not None else self.controller(point)
         if self.ctx.loop == "governor":
             from design.governor import governor_loop_from_plant
 
@@ -281,12 +279,25 @@ class _Evaluator:
 
             _plant, op = operating_point(self.definition, point, plant=plant)
             loop = _definition_loop(self.definition, plant, op)
-        loop = loop.with_controller(ctrl)
-        fe = _fast_evaluator(loop, self.spec.load_step, self.spec.load_time)
+        return loop.with_controller(ctrl), plant, op, point
+
+    def linear_metrics(self, fe, ctrl) -> dict:
+        """The fast evaluator's metrics of ``ctrl`` and the peak sensitivity ``Ms``."""
         m = fe.metrics(ctrl)
         numd, dend = fe.controller_discrete(ctrl)
         lz = np.polyval(numd, fe.z) / np.polyval(dend, fe.z) * fe.p_meas
         m["sensitivity_peak"] = float(np.max(np.abs(1.0 / (1.0 + lz))))
+        return m
+
+    def evaluate(self, values, nonlinear: bool | None = None) -> dict:
+        """Metrics and checks of the loop at the sample ``values`` (SI, the uncertainty
+        set's order)."""
+        from design.tuning import spec_table
+
+        loop, plant, op, point = self.loop_at(values)
+        ctrl = loop.controller
+        fe = _fast_evaluator(loop, self.spec.load_step, self.spec.load_time)
+        m = self.linear_metrics(fe, ctrl)
         checks = {r.name: bool(r.met) for r in spec_table(self.spec, m, loop.output_unit)}
         run_nl = self.ctx.nonlinear if nonlinear is None else nonlinear
         if run_nl and op is not None:
@@ -378,6 +389,7 @@ class RobustResult:
     yields: dict = field(default_factory=dict)
     sensitivity: list = field(default_factory=list)
     worst_case: dict | None = None
+    robust_tuning: dict | None = None
 
     @property
     def failed(self) -> list:
@@ -434,6 +446,7 @@ class RobustResult:
                                            for o in self.failed[:100]]},
             "distributions": self.distributions(), "worst_samples": worst,
             "sensitivity": self.sensitivity, "worst_case": self.worst_case,
+            "robust_tuning": self.robust_tuning,
             "reproduce": "validation.robust.evaluate_sample(ctx, index) with the run's "
                          "loop, uncertainty file and seed",
         }
@@ -675,6 +688,108 @@ def worst_case(ctx: RobustContext, outcomes=(), objective: str = "disk_margin",
             "nonlinear_check_error": reason}
 
 
+# ---------------------------------------------------------------------- robust tuning
+def spec_slack(spec, metrics: dict, output_unit: str = "m") -> float:
+    """The smallest relative slack of a loop's spec rows (``design.tuning.spec_table``):
+    ``achieved/required - 1`` for a minimum, ``1 - achieved/required`` for a maximum,
+    the tolerance left for a target; -10 when the loop is unstable. Positive: every
+    requirement met with that relative margin."""
+    from design.tuning import spec_table
+
+    if not metrics.get("stable", False):
+        return -10.0
+    worst = math.inf
+    for r in spec_table(spec, metrics, output_unit)[1:]:
+        req, ach = float(r.required), float(r.achieved)
+        if not math.isfinite(ach):
+            return -10.0
+        if r.kind == "min":
+            slack = ach / req - 1.0
+        elif r.kind == "max":
+            slack = 1.0 - ach / req if req > 0 else -ach
+        else:
+            slack = spec.crossover_tolerance - abs(ach / req - 1.0)
+        worst = min(worst, slack)
+    return max(worst, -10.0)
+
+
+def robust_tune(ctx: RobustContext, models: int = 12, budget: int = 150,
+                validation: int = 40, worst_values=None) -> dict:
+    """A fixed-structure controller tuned over a model set (multi-model tuning, like
+    MATLAB's ``systune`` on a model array), next to the nominal design.
+
+    The nominal design is the loop's shipped fixed design (``design/data/<loop>-full.
+    design.json``, tuned at the default point; the governor's: tuned at rated power). The
+    model set: the nominal plant, the first ``models`` samples of the run and, when given,
+    the worst-case point ``worst_values`` (SI, the uncertainty set's order). The robust
+    gains (same structure) maximize the smallest spec slack (:func:`spec_slack`) over the
+    set, by Nelder-Mead in log-gains from the nominal gains, within ``budget``
+    evaluations of the whole set. Both are then checked on ``validation`` fresh samples
+    (indices from 10**9, not used in the tuning): the fraction meeting every linear spec
+    row."""
+    from scipy.optimize import minimize
+
+    from design.artifacts import default_artifact
+    from design.controllers import Controller
+
+    ev = _evaluator(ctx)
+    u = ev.uncertainty
+    if ctx.governor_design is not None:
+        from design.artifacts import design_from_dict
+
+        nominal = design_from_dict(json.loads(ctx.governor_design), "governor design")
+    else:
+        nominal = default_artifact(ctx.loop, "design", "full")
+    ctrl0 = nominal.controller
+    spec = nominal.spec
+    names = sorted(ctrl0.gains)
+
+    def controller(logg):
+        return Controller(ctrl0.structure, {k: float(math.exp(g)) for k, g in zip(names, logg)},
+                          sign=ctrl0.sign, bias=ctrl0.bias, error_unit=ctrl0.error_unit,
+                          output_name=ctrl0.output_name)
+
+    def evaluators(value_sets):
+        out = []
+        for values in value_sets:
+            try:
+                loop, _p, _op, _pt = ev.loop_at(values, ctrl0)
+            except Exception:  # a sample that does not trim is not a model
+                continue
+            out.append((_fast_evaluator(loop, spec.load_step, spec.load_time), loop.output_unit))
+        return out
+
+    sets = [u.nominal()] + [u.sample(ctx.seed, i) for i in range(models)]
+    if worst_values is not None:
+        sets.append(np.asarray(worst_values, dtype=float))
+    tuning = evaluators(sets)
+
+    def worst_slack(ctrl, fes):
+        return min(spec_slack(spec, ev.linear_metrics(fe, ctrl), unit) for fe, unit in fes)
+
+    def cost(logg):
+        return -worst_slack(controller(logg), tuning)
+
+    x0 = np.log([ctrl0.gains[k] for k in names])
+    res = minimize(cost, x0, method="Nelder-Mead",
+                   options={"maxfev": budget, "xatol": 1e-4, "fatol": 1e-6,
+                            "initial_simplex": np.vstack([x0] + [x0 + 0.3 * e for e in
+                                                                 np.eye(len(x0))])})
+    robust = controller(res.x) if -res.fun >= -cost(x0) else ctrl0
+    check = evaluators([u.sample(ctx.seed, 10**9 + i) for i in range(validation)])
+
+    def summary(ctrl):
+        slacks = [spec_slack(spec, ev.linear_metrics(fe, ctrl), unit) for fe, unit in check]
+        return {"gains": dict(ctrl.gains), "worst_slack_tuning_set": worst_slack(ctrl, tuning),
+                "worst_slack_validation": min(slacks) if slacks else None,
+                "validation_yield": (sum(s >= 0 for s in slacks) / len(slacks)) if slacks
+                else None}
+
+    return {"structure": ctrl0.structure, "models": len(tuning), "validation_samples": len(check),
+            "evaluations": int(res.nfev), "nominal": summary(ctrl0), "robust": summary(robust),
+            "spec": spec.to_dict()}
+
+
 # ------------------------------------------------------------------------ the folder
 def is_robust_folder(folder) -> bool:
     """A folder turboctl's ``robust`` wrote (its marker, and no file it does not write)."""
@@ -715,7 +830,8 @@ def check_resume(folder, digest: str) -> None:
 def robust_run(ctx: RobustContext, n: int, *, out=None, jobs: int | None = None,
                scheduler: str | None = None, progress=None, yield_target: float = 0.95,
                worst: bool = True, worst_budget: int = 400, sensitivities: bool = True,
-               batch: int | None = None) -> RobustResult:
+               batch: int | None = None, tune: bool = False,
+               tune_models: int = 12) -> RobustResult:
     """Run ``n`` samples (cached in ``out/samples.jsonl`` when ``out`` is given; a rerun
     resumes), then the yields, the sensitivity ranking and the worst case."""
     if not isinstance(n, int) or not 1 <= n <= MAX_SAMPLES:
@@ -738,4 +854,9 @@ def robust_run(ctx: RobustContext, n: int, *, out=None, jobs: int | None = None,
         result.sensitivity = sensitivity(ctx, outcomes)
     if worst:
         result.worst_case = worst_case(ctx, outcomes, budget=worst_budget)
+    if tune:
+        wc = result.worst_case or {}
+        values = ([wc["values_si"][n] for n in ev.uncertainty.names] if wc.get("found")
+                  else None)
+        result.robust_tuning = robust_tune(ctx, tune_models, worst_values=values)
     return result

@@ -87,6 +87,12 @@ def register(sub):
     p.add_argument("--worst-case-budget", type=int, default=400, metavar="EVALS",
                    help="linear evaluations of the worst-case search (0: skip it; "
                    "default %(default)s)")
+    p.add_argument("--tune", action="store_true",
+                   help="also tune the loop's fixed-structure controller over the first "
+                   "--tune-models samples and the worst case (multi-model tuning) and show "
+                   "it next to the shipped fixed design, both checked on fresh samples")
+    p.add_argument("--tune-models", type=_count, default=12, metavar="M",
+                   help="samples in the robust tuning's model set (default %(default)s)")
     p.add_argument("--no-sensitivity", action="store_true",
                    help="skip the sensitivity ranking (2 linear evaluations per uncertain "
                    "quantity)")
@@ -114,7 +120,8 @@ def run(args):
                         progress=StderrProgress(f"robust {args.loop}"),
                         yield_target=args.yield_target,
                         worst=args.worst_case_budget > 0, worst_budget=args.worst_case_budget,
-                        sensitivities=not args.no_sensitivity)
+                        sensitivities=not args.no_sensitivity, tune=args.tune,
+                        tune_models=args.tune_models)
     data = result.to_dict()
     write_json(out / "robust.json", data, option="--out")
     write_csv(out / "samples.csv", result.samples_csv(), option="--out")
@@ -144,6 +151,17 @@ def _print_summary(result, data, out) -> None:
     if top:
         print("  disk margin most sensitive to: " + ", ".join(
             f"{r['parameter']} ({r['finite_difference']:+.3g})" for r in top))
+    rt = data.get("robust_tuning")
+    if rt:
+        print(f"  robust tuning ({rt['structure']}, {rt['models']} models, checked on "
+              f"{rt['validation_samples']} fresh samples):")
+        for name in ("nominal", "robust"):
+            d = rt[name]
+            gains = ", ".join(f"{k} {v:.4g}" for k, v in d["gains"].items())
+            vy = d["validation_yield"]
+            print(f"    {name:8s} {gains}: worst spec slack {d['worst_slack_tuning_set']:+.3f} "
+                  f"(model set), {d['worst_slack_validation']:+.3f} (fresh samples), linear "
+                  f"yield {'-' if vy is None else f'{100 * vy:.1f} %'}")
     verdict = "met" if result.passed else "NOT met"
     print(f"verdict: overall yield {100 * result.overall_yield:.2f} % vs target "
           f"{100 * result.yield_target:.0f} %: {verdict}; {out}/robust.json")
