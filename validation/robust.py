@@ -46,7 +46,8 @@ from .errors import DataError
 __all__ = ["LOOP_PLANTS", "RobustContext", "RobustResult", "SampleTask", "evaluate_sample",
            "robust_run", "inputs_hash", "clopper_pearson", "sensitivity", "worst_case",
            "is_robust_folder", "write_marker", "ROBUST_FORMAT", "ROBUST_MARKER",
-           "robust_context", "MAX_SAMPLES", "METRICS", "robust_tune", "spec_slack"]
+           "robust_context", "MAX_SAMPLES", "METRICS", "robust_tune", "spec_slack",
+           "robust_section", "robust_sections"]
 
 #: the loops and the plant whose uncertainty file they read
 LOOP_PLANTS = {"igv": "igv", "pts": "pts", "fcu": "fcu", "governor": "engine"}
@@ -788,6 +789,57 @@ def robust_tune(ctx: RobustContext, models: int = 12, budget: int = 150,
     return {"structure": ctrl0.structure, "models": len(tuning), "validation_samples": len(check),
             "evaluations": int(res.nfev), "nominal": summary(ctrl0), "robust": summary(robust),
             "spec": spec.to_dict()}
+
+
+# ------------------------------------------------------------------- report section
+def robust_section(loop: str, n: int, *, seed: int = 0, jobs: int | None = None,
+                   yield_target: float = 0.95, worst_budget: int = 100):
+    """The report's robustness section of one loop (``turboctl report --robust N``):
+    ``n`` samples with the nonlinear step, the yields as checks (the overall yield
+    against ``yield_target``), the distributions, the worst sample and the worst case."""
+    from .results import Check, FigureSpec, Section, Table, check_ge
+
+    ctx = robust_context(loop, seed=seed)
+    r = robust_run(ctx, n, jobs=jobs, yield_target=yield_target, worst_budget=worst_budget,
+                   sensitivities=False)
+    y = r.yields
+    checks = [check_ge(f"{loop}: overall yield over {n} samples (95 % CI "
+                       f"{100 * y['overall']['interval'][0]:.1f}.."
+                       f"{100 * y['overall']['interval'][1]:.1f} %)",
+                       100 * y["overall"]["yield"], 100 * yield_target, "%")]
+    wc = r.worst_case or {}
+    if wc.get("found"):
+        checks.append(Check(f"{loop}: worst case over the box at most the Monte Carlo minimum "
+                            f"({wc['objective']})", bool(wc["at_most_monte_carlo_minimum"]),
+                            wc["value"], wc["monte_carlo_minimum"], "-", "<="))
+    rows = [{"check": k, "passed": v["passed"], "samples": v["samples"],
+             "yield_pct": 100 * v["yield"], "ci_low_pct": 100 * v["interval"][0],
+             "ci_high_pct": 100 * v["interval"][1]} for k, v in y.items()]
+    dist = [{"metric": d["label"], "unit": d["unit"], **{k: d[k] for k in
+             ("min", "p05", "median", "p95", "max")}} for d in r.distributions().values()]
+    figs = r.figures()
+    return Section(f"robust_{loop}", f"Robustness: {loop.upper()} over its uncertainty",
+                   f"{n} samples of {r.uncertainty.source.rsplit('/', 1)[-1]} (seed {seed}), "
+                   f"each trimmed, linearized and evaluated with the shipped design at its "
+                   f"own operating point, with a nonlinear step (docs/robustness.md). "
+                   f"{len(r.failed)} samples failed.",
+                   checks=checks,
+                   tables=[Table("Yield per check", list(rows[0]), rows),
+                           Table("Distributions", list(dist[0]) if dist else [], dist)],
+                   figures=[FigureSpec(f"robust_{loop}_{k}", f"{loop}: {k}", figure=f)
+                            for k, f in figs.items()])
+
+
+def robust_sections(n: int, loops=("igv", "pts", "fcu"), **kw) -> list:
+    """The report's robustness sections (one per loop; a loop that cannot be evaluated
+    is a failed check, not an abort)."""
+    from .results import guarded
+
+    out = []
+    for loop in loops:
+        out += guarded(f"robust_{loop}", f"Robustness: {loop.upper()}",
+                       lambda loop=loop: robust_section(loop, n, **kw))
+    return out
 
 
 # ------------------------------------------------------------------------ the folder

@@ -41,7 +41,21 @@ def register(sub):
                    help="a design or schedule artifact ('design --json', 'schedule --json') "
                    "validated in its loop's section instead of the shipped default "
                    "(repeatable; a schedule must be over the report's grid)")
+    p.add_argument("--robust", type=_count, metavar="N",
+                   help="add robustness sections: N Monte Carlo samples of the igv, pts and "
+                   "fcu loops over their uncertainty files (docs/robustness.md)")
     p.set_defaults(func=run)
+
+
+def _count(text: str) -> int:
+    from plants.units import parse_count
+
+    try:
+        return parse_count(text)
+    except ValueError as exc:
+        import argparse
+
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def check_data(args) -> None:
@@ -70,6 +84,10 @@ def run(args):
     artifacts = load_loop_artifacts(args.design)
     bar = ProgressBar(len(report_parts(data)) + 1, "report")
     sections = build_sections(args.quick, progress=bar, data=data, artifacts=artifacts)
+    if args.robust:
+        from validation.robust import robust_sections
+
+        sections += robust_sections(args.robust)
     out = write_report(sections, args.out, title="turboctl validation report",
                        stamp=provenance())
     bar("written")
