@@ -50,12 +50,12 @@ def register(sub):
 def _count(text: str) -> int:
     from plants.units import parse_count
 
+    from .robust import BadValue
+
     try:
         return parse_count(text)
     except ValueError as exc:
-        import argparse
-
-        raise argparse.ArgumentTypeError(str(exc)) from None
+        raise BadValue(str(exc)) from None
 
 
 def check_data(args) -> None:

@@ -16,6 +16,10 @@ LOOPS = ("igv", "pts", "fcu", "governor")
 MARKER = "turboctl's marker (.turboctl-robust, format turboctl-robust/1)"
 
 
+class BadValue(argparse.ArgumentTypeError, ValueError):
+    """A refused option value: argparse shows its message (one line, exit 2)."""
+
+
 def _is_robust_folder(path) -> bool:
     from validation.robust import is_robust_folder
 
@@ -28,13 +32,13 @@ def _count(text: str) -> int:
     try:
         return parse_count(text)
     except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
+        raise BadValue(str(exc)) from None
 
 
 def _seed(text: str) -> int:
     text = text.strip()
     if not text.isdigit() or len(text) > 18:
-        raise argparse.ArgumentTypeError(f"seed {text[:40]!r} must be a whole number >= 0")
+        raise BadValue(f"seed {text[:40]!r} must be a whole number >= 0")
     return int(text)
 
 
@@ -43,10 +47,10 @@ def _fraction(text: str) -> float:
     try:
         value = float(t[:-1]) / 100.0 if t.endswith("%") else float(t)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text[:40]!r}: a fraction (0.95) or a "
+        raise BadValue(f"{text[:40]!r}: a fraction (0.95) or a "
                                          f"percentage (95%)") from None
     if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"{text[:40]!r}: must lie in 0 .. 1 (0 .. 100 %)")
+        raise BadValue(f"{text[:40]!r}: must lie in 0 .. 1 (0 .. 100 %)")
     return value
 
 
