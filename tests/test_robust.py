@@ -261,3 +261,18 @@ def test_robust_tuning_is_no_worse_than_nominal_on_its_model_set():
     assert r["structure"] == "p" and r["models"] == 4
     assert r["robust"]["worst_slack_tuning_set"] >= r["nominal"]["worst_slack_tuning_set"]
     assert r["nominal"]["gains"].keys() == r["robust"]["gains"].keys()
+
+
+def test_report_section_carries_the_yield_as_a_check(tmp_path):
+    from turboctl.report import write_report
+    from validation.robust import robust_sections
+
+    sections = robust_sections(2, loops=("igv",), worst_budget=4)
+    (section,) = sections
+    names = [c.name for c in section.checks]
+    assert names[0].startswith("igv: overall yield over 2 samples")
+    assert section.checks[0].value == 100.0 and section.checks[0].limit == 95.0
+    assert any("worst case" in n for n in names)
+    out = write_report(sections, tmp_path / "rep", title="robust", stamp={})
+    html = (out / "index.html").read_text()
+    assert "Robustness: IGV" in html and "Yield per check" in html

@@ -136,6 +136,10 @@ def run(args):
     return 0 if (result.passed or args.allow_fail) else 1
 
 
+def result_has_nonlinear(wc: dict) -> bool:
+    return any(k.startswith("nonlinear") for k in (wc.get("checks") or {}))
+
+
 def _print_summary(result, data, out) -> None:
     y = data["yields"]
     print(f"robust {result.loop}: {result.samples} samples, seed {result.seed}, "
@@ -150,7 +154,9 @@ def _print_summary(result, data, out) -> None:
     if wc and wc.get("found"):
         mc = wc["monte_carlo_minimum"]
         print(f"  worst case {wc['objective']}: {wc['value']:.4g} (Monte Carlo minimum "
-              f"{mc:.4g}; nonlinear check {'passed' if wc['passed'] else 'FAILED'})")
+              f"{mc:.4g}); the checks at that point"
+              f"{' with the nonlinear step' if result_has_nonlinear(wc) else ''}: "
+              f"{'passed' if wc['passed'] else 'FAILED'}")
     top = [r for r in data["sensitivity"] if r["metric"] == "disk_margin"][:3]
     if top:
         print("  disk margin most sensitive to: " + ", ".join(
