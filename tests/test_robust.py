@@ -267,7 +267,7 @@ def test_report_section_carries_the_yield_as_a_check(tmp_path):
     from turboctl.report import write_report
     from validation.robust import robust_sections
 
-    sections = robust_sections(2, loops=("igv",), worst_budget=4)
+    sections = robust_sections(2, loops=("igv",), worst_budget=4, jobs=1)
     (section,) = sections
     names = [c.name for c in section.checks]
     assert names[0].startswith("igv: overall yield over 2 samples")
