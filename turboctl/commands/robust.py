@@ -111,10 +111,20 @@ def register(sub):
 
 def run(args):
     from linearize.executor import StderrProgress, resolve_scheduler
-    from validation.robust import check_resume, inputs_hash, robust_context, robust_run
+    from validation.robust import (
+        MAX_SAMPLES,
+        check_resume,
+        inputs_hash,
+        robust_context,
+        robust_run,
+    )
 
-    if args.worst_case_budget < 0:
-        raise ValueError(f"--worst-case-budget {args.worst_case_budget}: must be >= 0")
+    if not 0 <= args.worst_case_budget <= 100_000:
+        raise ValueError(f"--worst-case-budget {args.worst_case_budget}: give 0 .. 100000")
+    if args.samples > MAX_SAMPLES:
+        raise ValueError(f"--samples {args.samples}: at most {MAX_SAMPLES}")
+    if args.tune_models > 1000:
+        raise ValueError(f"--tune-models {args.tune_models}: at most 1000")
     scheduler = resolve_scheduler(args.scheduler)
     ctx = robust_context(args.loop, args.uncertainty, args.seed, args.design,
                          nonlinear=not args.no_nonlinear)
