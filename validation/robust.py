@@ -47,7 +47,7 @@ __all__ = ["LOOP_PLANTS", "RobustContext", "RobustResult", "SampleTask", "evalua
            "robust_run", "inputs_hash", "clopper_pearson", "sensitivity", "worst_case",
            "is_robust_folder", "write_marker", "ROBUST_FORMAT", "ROBUST_MARKER",
            "robust_context", "MAX_SAMPLES", "METRICS", "robust_tune", "spec_slack",
-           "robust_section", "robust_sections"]
+           "robust_section", "robust_sections", "check_resume", "marker_hash"]
 
 #: the loops and the plant whose uncertainty file they read
 LOOP_PLANTS = {"igv": "igv", "pts": "pts", "fcu": "fcu", "governor": "engine"}
