@@ -48,14 +48,17 @@ def register(sub):
 
 
 def _count(text: str) -> int:
+    import argparse
+
     from plants.units import parse_count
 
-    from .robust import BadValue
+    class BadCount(argparse.ArgumentTypeError, ValueError):
+        """argparse shows its message (one line, exit 2)."""
 
     try:
         return parse_count(text)
     except ValueError as exc:
-        raise BadValue(str(exc)) from None
+        raise BadCount(str(exc)) from None
 
 
 def check_data(args) -> None:
