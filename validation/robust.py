@@ -546,7 +546,8 @@ def _yields(outcomes, confidence: float = 0.95) -> dict:
 
 
 # ------------------------------------------------------------------------ sensitivity
-SENSITIVITY_METRICS = ("disk_margin", "phase_margin_deg", "gain_margin_db", "bandwidth_hz")
+SENSITIVITY_METRICS = ("disk_margin", "phase_margin_deg", "gain_margin_db", "bandwidth_hz",
+                       "load_error")
 
 
 def sensitivity(ctx: RobustContext, outcomes=(), metrics=SENSITIVITY_METRICS,
@@ -595,6 +596,7 @@ def sensitivity(ctx: RobustContext, outcomes=(), metrics=SENSITIVITY_METRICS,
                 coef = np.linalg.lstsq(a[keep], y[keep], rcond=None)[0]
                 reg[m] = [float(c) for c in coef[1:]]
     units = dict((k, unit) for k, _l, unit in METRICS)
+    units["load_error"] = ev.definition.output_unit
     rows = []
     for m in metrics:
         if m not in base:
