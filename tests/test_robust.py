@@ -276,3 +276,11 @@ def test_report_section_carries_the_yield_as_a_check(tmp_path):
     out = write_report(sections, tmp_path / "rep", title="robust", stamp={})
     html = (out / "index.html").read_text()
     assert "Robustness: IGV" in html and "Yield per check" in html
+
+
+def test_design_robust_refuses_options_that_do_not_apply(capsys):
+    from turboctl.cli import main
+
+    code = main(["design", "--loop", "igv", "--robust", "--spec", "pm=70"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--spec does not apply" in err and err.count("\n") == 1

@@ -47,7 +47,8 @@ __all__ = ["LOOP_PLANTS", "RobustContext", "RobustResult", "SampleTask", "evalua
            "robust_run", "inputs_hash", "clopper_pearson", "sensitivity", "worst_case",
            "is_robust_folder", "write_marker", "ROBUST_FORMAT", "ROBUST_MARKER",
            "robust_context", "MAX_SAMPLES", "METRICS", "robust_tune", "spec_slack",
-           "robust_section", "robust_sections", "check_resume", "marker_hash"]
+           "robust_section", "robust_sections", "check_resume", "marker_hash",
+           "robust_design"]
 
 #: the loops and the plant whose uncertainty file they read
 LOOP_PLANTS = {"igv": "igv", "pts": "pts", "fcu": "fcu", "governor": "engine"}
@@ -791,6 +792,25 @@ def robust_tune(ctx: RobustContext, models: int = 12, budget: int = 150,
     return {"structure": ctrl0.structure, "models": len(tuning), "validation_samples": len(check),
             "evaluations": int(res.nfev), "nominal": summary(ctrl0), "robust": summary(robust),
             "spec": spec.to_dict()}
+
+
+def robust_design(loop: str, models: int = 12, *, seed: int = 0, worst_budget: int = 100,
+                  uncertainty: str | None = None, jobs: int | None = 1) -> dict:
+    """``turboctl design --robust``: the loop's fixed-structure controller tuned over
+    ``models`` samples and the worst case of the shipped fixed design over the box
+    (:func:`worst_case` on those samples), next to the nominal design
+    (:func:`robust_tune`; linear evaluations)."""
+    ctx = robust_context(loop, uncertainty, seed, nonlinear=False)
+    outcomes = run_samples(SampleTask(ctx), models, jobs=jobs)
+    wc = worst_case(ctx, outcomes, budget=worst_budget) if worst_budget > 0 else {}
+    values = ([wc["values_si"][n] for n in _evaluator(ctx).uncertainty.names]
+              if wc.get("found") else None)
+    out = robust_tune(ctx, models, worst_values=values)
+    out.update(loop=loop, seed=seed, uncertainty_file=ctx.uncertainty,
+               worst_case=None if not wc else {k: wc.get(k) for k in
+                                               ("objective", "value", "parameters",
+                                                "monte_carlo_minimum", "evaluations")})
+    return out
 
 
 # ------------------------------------------------------------------- report section

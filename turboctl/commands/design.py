@@ -59,6 +59,14 @@ def register(sub):
                    help="also write the JSON to FILE")
     p.add_argument("--allow-fail", action="store_true",
                    help="exit 0 even when a spec is missed")
+    p.add_argument("--robust", action="store_true",
+                   help="tune over the plant's uncertainty instead (multi-model: "
+                   "--robust-models samples and the worst case of the shipped fixed design "
+                   "over the uncertainty box), shown beside the nominal design; see "
+                   "docs/robustness.md. Exit 1 when the robust design misses a spec on "
+                   "fresh samples")
+    p.add_argument("--robust-models", type=int, default=12, metavar="M",
+                   help="with --robust: samples in the model set (default %(default)s)")
     add_ambient_arguments(p)
     p.set_defaults(func=run)
 
@@ -71,6 +79,8 @@ def run(args):
         parse_point,
     )
 
+    if args.robust:
+        return run_robust(args)
     if args.delay_samples is not None:
         check_count(args.delay_samples, MAX_DELAY_SAMPLES, "--delay-samples")
     point = parse_point(args.loop, parse_assignments(args.at, "--at"))
@@ -164,6 +174,46 @@ def run_at_ambient(args, point, ambient) -> int:
                   "verdict": "met" if r.met else "MISSED"} for r in d.table],
                 ["spec", "kind", "required", "achieved", "unit", "verdict"])
     print(verdict(d.table))
+    return code
+
+
+def run_robust(args) -> int:
+    """design --robust: validation.robust.robust_design, nominal and robust side by side."""
+    from design.errors import DesignError
+
+    others = [o for o, v in (("--spec", args.spec), ("--at", args.at),
+                             ("--initial", args.initial), ("--sample-rate", args.sample_rate),
+                             ("--delay-samples", args.delay_samples),
+                             ("--discretization", args.discretization),
+                             ("--structure", args.structure != "auto")) if v]
+    if others:
+        raise DesignError(f"design --robust tunes the shipped design's structure to its spec "
+                          f"over the uncertainty file; {others[0]} does not apply")
+    check_count(args.robust_models, 1000, "--robust-models")
+    from validation.robust import robust_design
+
+    r = robust_design(args.loop, args.robust_models)
+    if args.output:
+        write_json(args.output, r, "--output")
+        print(f"wrote {args.output}", file=sys.stderr)
+    ok = (r["robust"]["worst_slack_validation"] or -1.0) >= 0
+    code = 0 if (ok or args.allow_fail) else 1
+    if args.json:
+        print(dump_json(r))
+        return code
+    print(f"design --robust {args.loop}: {r['structure']} over {r['models']} models "
+          f"(samples + worst case), checked on {r['validation_samples']} fresh samples")
+    rows = []
+    for name in ("nominal", "robust"):
+        d = r[name]
+        rows.append({"design": name,
+                     "gains": ", ".join(f"{k} {_fmt(v)}" for k, v in d["gains"].items()),
+                     "worst slack (models)": f"{d['worst_slack_tuning_set']:+.3f}",
+                     "worst slack (fresh)": f"{d['worst_slack_validation']:+.3f}",
+                     "linear yield": f"{100 * d['validation_yield']:.1f} %"})
+    print_table(rows, list(rows[0]))
+    print("verdict: robust design meets the spec on every fresh sample" if ok else
+          "verdict: robust design MISSES the spec on some fresh samples")
     return code
 
 
