@@ -14,7 +14,7 @@ For a loop (``igv``, ``pts``, ``fcu``, ``governor``) and its plant's uncertainty
    margin, bandwidth, peak sensitivity ``Ms``, overshoot, settling time, steady-state and
    load errors on the exactly sampled loop (:class:`design.analysis.FastLoopEvaluator`);
 4. runs a small closed-loop step on the sampled nonlinear plant under the sampled ECU
-   (:func:`validation.closed_loop.compare_step`; not for the governor);
+   (:func:`validation.closed_loop.simulate_sampled_loop`; not for the governor);
 5. checks the loop's spec (``design.tuning.spec_table``) and two nonlinear checks.
 
 Samples run on :func:`linearize.executor.run_samples` (all cores, or a Dask cluster),
@@ -303,20 +303,19 @@ class _Evaluator:
         checks = {r.name: bool(r.met) for r in spec_table(self.spec, m, loop.output_unit)}
         run_nl = self.ctx.nonlinear if nonlinear is None else nonlinear
         if run_nl and op is not None:
-            from .closed_loop import compare_step
+            from .closed_loop import simulate_sampled_loop, step_metrics
 
-            class _Design:  # the pieces compare_step reads from a design
-                pass
-
-            d = _Design()
-            d.loop, d.controller = loop, ctrl
             cases = self.definition.validation
             size = cases.small_step(plant, point)
             # half the report's step: the step settles well within it (IGV: 0.11 of
             # 0.2 s; FCU 30 of 75 ms), and the nonlinear step is most of a sample's cost
             duration = self.ctx.step_duration or ROBUST_STEP_FRACTION * cases.step_duration
-            step = compare_step(plant, op, d, None, size, duration)
-            nl = step.nonlinear
+            # the step of validation.closed_loop.compare_step, without its linear overlay
+            y_name = loop.output
+            y0 = (float(op.output(y_name)) if y_name in plant.output_names
+                  else float(op.state(y_name)))
+            sim = simulate_sampled_loop(plant, None, loop, duration, lambda t: y0 + size, x0=op)
+            nl = step_metrics(sim.time, sim.outputs[y_name], y0, y0 + size)
             m["nonlinear_overshoot_pct"] = float(nl["overshoot_pct"])
             m["nonlinear_settling_time_s"] = float(nl["settling_time_s"])
             m["nonlinear_steady_state_error_pct"] = float(nl["steady_state_error_pct"])
