@@ -15,6 +15,9 @@ parameter files, :mod:`plants.parameters`), in three tables:
     Operating conditions the loop is used at: supply pressure, stroke, pump speed,
     ambient; the caller names which ones exist and their units and ranges (a loop's
     scheduling variables), so a scheduled loop sees each sample's own values.
+``[signals]``
+    Sensor and ECU imperfections (:data:`SIGNAL_SOURCES`): LVDT noise (rms) and
+    quantisation step, ECU delay jitter; returned with the operating conditions.
 
 Each entry is a table::
 
@@ -61,10 +64,17 @@ from .units import format_value, from_si, parse_quantity
 __all__ = ["Distribution", "Uncertain", "UncertaintySet", "load_uncertainty",
            "uncertainty_path", "sample_unit", "walther_viscosity_ratio",
            "bulk_modulus_temperature_ratio", "effective_bulk_modulus", "DRIVER_KINDS",
-           "OperatingVariable"]
+           "OperatingVariable", "SIGNAL_SOURCES"]
 
 DISTRIBUTIONS = ("normal", "uniform", "tolerance")
-TABLES = ("meta", "parameters", "drivers", "operating")
+TABLES = ("meta", "parameters", "drivers", "operating", "signals")
+#: the ``[signals]`` entries: sensor and ECU imperfections evaluated on the linear loop
+#: (name -> SI unit, display unit, admissible range)
+SIGNAL_SOURCES = {
+    "lvdt_noise": ("V", "mV", (0.0, 1.0)),             # rms, white at the ECU rate
+    "lvdt_quantisation": ("V", "mV", (0.0, 1.0)),      # ADC step: q^2/12 of white noise
+    "ecu_delay_jitter": ("s", "ms", (0.0, 0.01)),      # extra delay at worst
+}
 
 
 # ------------------------------------------------------------------------ the laws
@@ -277,7 +287,8 @@ class UncertaintySet:
         driver's nominal, so the nominal sample reproduces the shipped set exactly."""
         vals = self.as_dict(values)
         overrides = {e.name: vals[e.name] for e in self.entries if e.section == "parameters"}
-        operating = {e.name: vals[e.name] for e in self.entries if e.section == "operating"}
+        operating = {e.name: vals[e.name] for e in self.entries
+                     if e.section in ("operating", "signals")}
 
         def current(name):
             return overrides.get(name, float(getattr(params, name)))
@@ -495,6 +506,19 @@ def _operating_entry(name, entry, variables, where) -> Uncertain:
     return Uncertain(name, "operating", var.unit, var.display_unit, dist, prov, source)
 
 
+def _signal_entry(name, entry, where) -> Uncertain:
+    if name not in SIGNAL_SOURCES:
+        raise ParameterError(f"{where}: unknown signal source {name!r}"
+                             f"{did_you_mean(name, SIGNAL_SOURCES)}; one of "
+                             f"{', '.join(SIGNAL_SOURCES)}")
+    unit, display, (lo, hi) = SIGNAL_SOURCES[name]
+    _check_keys(entry, _ENTRY_KEYS, where)
+    nominal = _quantity(entry.get("nominal", 0.0), unit, f"{where}: nominal")
+    dist = _distribution(entry, unit, nominal, lo, hi, where, display)
+    prov, source = _provenance(entry, where)
+    return Uncertain(name, "signals", unit, display, dist, prov, source)
+
+
 def load_uncertainty(plant, path: str | Path | None = None, *,
                      operating: Mapping[str, OperatingVariable] | None = None) -> UncertaintySet:
     """Read and check an uncertainty file (default: the plant's shipped one).
@@ -529,7 +553,7 @@ def load_uncertainty(plant, path: str | Path | None = None, *,
     pclass, params = type(plant.params), plant.params
     variables = dict(operating or {})
     entries: list[Uncertain] = []
-    for section in ("parameters", "drivers", "operating"):
+    for section in ("parameters", "drivers", "operating", "signals"):
         for name, entry in doc.get(section, {}).items():
             where = f"{path}: [{section}] {name}"
             if not isinstance(entry, Mapping):
@@ -538,8 +562,10 @@ def load_uncertainty(plant, path: str | Path | None = None, *,
                 entries.append(_parameter_entry(name, entry, pclass, params, where))
             elif section == "drivers":
                 entries.append(_driver_entry(name, entry, pclass, params, where))
-            else:
+            elif section == "operating":
                 entries.append(_operating_entry(name, entry, variables, where))
+            else:
+                entries.append(_signal_entry(name, entry, where))
     if not entries:
         raise ParameterError(f"{path}: no uncertain entry ([parameters], [drivers] or "
                              f"[operating])")

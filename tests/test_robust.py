@@ -284,3 +284,22 @@ def test_design_robust_refuses_options_that_do_not_apply(capsys):
     code = main(["design", "--loop", "igv", "--robust", "--spec", "pm=70"])
     err = capsys.readouterr().err
     assert code == 2 and "--spec does not apply" in err and err.count("\n") == 1
+
+
+def test_discrete_h2_norm_and_signal_sources(tmp_path, igv):
+    from validation.robust import h2_discrete
+
+    theta = np.logspace(-6, np.log10(np.pi), 4000)
+    z = np.exp(1j * theta)
+    # 1 / (1 - a z^-1): sum of a^(2k) = 1 / (1 - a^2)
+    assert h2_discrete(1 / (1 - 0.8 / z), theta) == pytest.approx((1 / (1 - 0.64)) ** 0.5,
+                                                                  rel=1e-3)
+    u = load_uncertainty(igv, _write(tmp_path, (
+        '[signals]\nlvdt_noise = { distribution = "uniform", low = "0 mV", high = "2 mV" }\n'
+        'ecu_delay_jitter = { distribution = "uniform", low = "0 ms", high = "0.2 ms" }\n')))
+    assert u.names == ["lvdt_noise", "ecu_delay_jitter"]
+    _overrides, operating = u.realize(u.sample(0, 0), igv.params)
+    assert 0 <= operating["lvdt_noise"] <= 2e-3 and 0 <= operating["ecu_delay_jitter"] <= 2e-4
+    with pytest.raises(ParameterError, match="did you mean 'lvdt_noise'"):
+        load_uncertainty(igv, _write(tmp_path, '[signals]\nlvdt_nois = { distribution = '
+                                               '"uniform", low = 0, high = "1 mV" }\n'))

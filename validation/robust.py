@@ -39,7 +39,12 @@ import numpy as np
 
 from linearize.executor import SampleCache, run_samples
 from plants.parameters import data_path
-from plants.uncertainty import OperatingVariable, UncertaintySet, load_uncertainty
+from plants.uncertainty import (
+    SIGNAL_SOURCES,
+    OperatingVariable,
+    UncertaintySet,
+    load_uncertainty,
+)
 
 from .errors import DataError
 
@@ -48,7 +53,7 @@ __all__ = ["LOOP_PLANTS", "RobustContext", "RobustResult", "SampleTask", "evalua
            "is_robust_folder", "write_marker", "ROBUST_FORMAT", "ROBUST_MARKER",
            "robust_context", "MAX_SAMPLES", "METRICS", "robust_tune", "spec_slack",
            "robust_section", "robust_sections", "check_resume", "marker_hash",
-           "robust_design"]
+           "robust_design", "h2_discrete"]
 
 #: the loops and the plant whose uncertainty file they read
 LOOP_PLANTS = {"igv": "igv", "pts": "pts", "fcu": "fcu", "governor": "engine"}
@@ -69,6 +74,9 @@ METRICS = (("phase_margin_deg", "phase margin", "deg"),
            ("settling_time_s", "settling time", "s"),
            ("steady_state_error", "steady-state error", "-"),
            ("nonlinear_overshoot_pct", "nonlinear overshoot", "%"),
+           ("noise_position_rms", "position noise (rms)", "m"),
+           ("noise_current_rms", "current noise (rms)", "A"),
+           ("phase_margin_with_jitter_deg", "PM with delay jitter", "deg"),
            ("nonlinear_steady_state_error_pct", "nonlinear steady error", "% of step"))
 #: nonlinear step checks: overshoot within the report's 2 % pts of the spec's, and the
 #: report's steady-state error bound (docs/validation.md)
@@ -301,6 +309,13 @@ class _Evaluator:
         fe = _fast_evaluator(loop, self.spec.load_step, self.spec.load_time)
         m = self.linear_metrics(fe, ctrl)
         checks = {r.name: bool(r.met) for r in spec_table(self.spec, m, loop.output_unit)}
+        _overrides, operating = self.uncertainty.realize(values, self.plant.params)
+        signals = {k: operating[k] for k in SIGNAL_SOURCES if k in operating}
+        if signals:
+            m.update(_signal_metrics(fe, ctrl, m, signals))
+            if "phase_margin_with_jitter_deg" in m and self.spec.phase_margin_deg is not None:
+                checks["phase_margin_with_jitter"] = bool(
+                    m["phase_margin_with_jitter_deg"] >= self.spec.phase_margin_deg)
         run_nl = self.ctx.nonlinear if nonlinear is None else nonlinear
         if run_nl and op is not None:
             from .closed_loop import simulate_sampled_loop, step_metrics
@@ -328,6 +343,40 @@ class _Evaluator:
                    for k, v in m.items()}
         return {"values": self.uncertainty.as_dict(values), "metrics": metrics,
                 "checks": checks, "passed": all(checks.values())}
+
+
+def h2_discrete(h, theta) -> float:
+    """``sqrt((1/pi) int_0^pi |H(e^jtheta)|^2 dtheta)``: the rms output of ``H`` per unit
+    rms of white noise at the sample rate (the discrete H2 norm), by the trapezoidal rule
+    on the loop's frequency grid (below its first point the band is under 1e-5 of it)."""
+    from scipy.integrate import trapezoid
+
+    return float(math.sqrt(trapezoid(np.abs(h) ** 2, theta) / math.pi))
+
+
+def _signal_metrics(fe, ctrl, m: dict, signals: dict) -> dict:
+    """Sensor and ECU imperfections on the sampled linear loop:
+
+    - ``noise_position_rms`` [m], ``noise_current_rms`` [A]: LVDT noise ``sigma_n`` and
+      quantisation ``q`` as white measurement noise of variance ``sigma_n^2 + q^2/12``
+      (Widrow's model of a quantiser), through ``C P / (1 + L)`` and ``C / (1 + L)``;
+    - ``phase_margin_with_jitter_deg``: the phase margin less the lag of the worst extra
+      delay ``tau`` at the crossover, ``PM - 360 f_c tau``.
+    """
+    out = {}
+    if "lvdt_noise" in signals or "lvdt_quantisation" in signals:
+        sigma = math.sqrt(signals.get("lvdt_noise", 0.0) ** 2
+                          + signals.get("lvdt_quantisation", 0.0) ** 2 / 12.0)
+        numd, dend = fe.controller_discrete(ctrl)
+        cz = np.polyval(numd, fe.z) / np.polyval(dend, fe.z)
+        s_resp = 1.0 / (1.0 + cz * fe.p_meas)
+        theta = fe.w * fe.dt
+        out["noise_position_rms"] = sigma * h2_discrete(cz * fe.p_pos * s_resp, theta)
+        out["noise_current_rms"] = sigma * h2_discrete(cz * s_resp, theta)
+    if "ecu_delay_jitter" in signals and math.isfinite(m.get("crossover_hz", math.nan)):
+        out["phase_margin_with_jitter_deg"] = (m["phase_margin_deg"] - 360.0 * m["crossover_hz"]
+                                               * signals["ecu_delay_jitter"])
+    return out
 
 
 _EVALUATORS: dict = {}
@@ -629,7 +678,8 @@ def worst_case(ctx: RobustContext, outcomes=(), objective: str = "disk_margin",
     ev = _evaluator(ctx)
     u = ev.uncertainty
     lo, hi = u.box()
-    span = np.where(hi > lo, hi - lo, 1.0)
+    width = hi - lo  # a fixed quantity (zero width) stays at its value
+    span = np.where(width > 0, width, 1.0)
     best = {"value": math.inf, "x": None}
     count = [0]
 
@@ -640,7 +690,7 @@ def worst_case(ctx: RobustContext, outcomes=(), objective: str = "disk_margin",
         if count[0] >= budget:
             raise _Budget
         count[0] += 1
-        x = lo + np.clip(z, 0.0, 1.0) * span
+        x = lo + np.clip(z, 0.0, 1.0) * width
         try:
             v = float(ev.evaluate(x, nonlinear=False)["metrics"][objective])
         except Exception:
@@ -657,7 +707,7 @@ def worst_case(ctx: RobustContext, outcomes=(), objective: str = "disk_margin",
     starts = [np.array([o.result["values"][n] for n in u.names]) for o in
               ok[:starts_from_samples]]
     rng = np.random.default_rng(np.random.SeedSequence(ctx.seed, spawn_key=(2**32,)))
-    starts += [lo + rng.random(len(u)) * span for _ in range(random_starts)]
+    starts += [lo + rng.random(len(u)) * width for _ in range(random_starts)]
     if not starts:
         starts = [u.nominal()]
     runs = []
