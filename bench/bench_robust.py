@@ -76,8 +76,10 @@ def main() -> None:
     ap.add_argument("--per-loop", type=int, default=20)
     ap.add_argument("--efficiency", type=int, default=60)
     ap.add_argument("--budget", type=int, default=100)
+    ap.add_argument("--loops", default="igv,pts,fcu,governor",
+                    help="comma-separated loops of the per-loop part ('' skips it)")
     a = ap.parse_args()
-    for loop in ("igv", "pts", "fcu", "governor"):
+    for loop in [x for x in a.loops.split(",") if x]:
         per_loop(loop, a.per_loop if loop != "governor" else max(3, a.per_loop // 4),
                  a.budget if loop != "governor" else max(10, a.budget // 4))
     efficiency(a.efficiency)
