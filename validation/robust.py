@@ -145,13 +145,16 @@ def robust_context(loop: str, uncertainty: str | None = None, seed: int = 0,
     """Check the inputs (loop, uncertainty file, artifact) and build the context; the
     governor's design is tuned here, once."""
     _check_loop(loop)
-    from design.artifacts import default_artifact_path, load_artifact
+    if not isinstance(seed, int) or not 0 <= seed < 2**63:
+        raise DataError(f"robust: seed {seed!r} must be an integer in [0, 2**63)")
+    from design.artifacts import load_artifact
     from design.registry import loop_definition
 
     definition = loop_definition(loop)
     plant = definition.load_plant()
-    path = str(uncertainty) if uncertainty else str(data_path(f"{LOOP_PLANTS[loop]}"
-                                                              f".uncertainty.toml"))
+    # a user's file by its absolute path (a cluster's workers need it on a shared file
+    # system); the shipped files as None, found by each worker in its own installation
+    path = str(Path(uncertainty).resolve()) if uncertainty else None
     load_uncertainty(plant, path, operating=_operating_variables(definition, plant))
     gov = None
     if artifact is not None:
@@ -161,11 +164,25 @@ def robust_context(loop: str, uncertainty: str | None = None, seed: int = 0,
         from design.serialize import design_to_dict
 
         gov = json.dumps(design_to_dict(_governor_design()), sort_keys=True)
-    else:
-        artifact = str(default_artifact_path(loop, "schedule", "full"))
-    if not isinstance(seed, int) or not 0 <= seed < 2**63:
-        raise DataError(f"robust: seed {seed!r} must be an integer in [0, 2**63)")
     return RobustContext(loop, path, int(seed), artifact, gov, bool(nonlinear), step_duration)
+
+
+def uncertainty_file(ctx: RobustContext) -> Path:
+    """The uncertainty file a run reads (the plant's shipped one when none was given)."""
+    return Path(ctx.uncertainty) if ctx.uncertainty else data_path(
+        f"{LOOP_PLANTS[ctx.loop]}.uncertainty.toml")
+
+
+def artifact_file(ctx: RobustContext) -> Path | None:
+    """The design artifact a run evaluates (the shipped schedule when none was given;
+    None for the governor's tuned design)."""
+    if ctx.artifact:
+        return Path(ctx.artifact)
+    if ctx.governor_design is not None:
+        return None
+    from design.artifacts import default_artifact_path
+
+    return default_artifact_path(ctx.loop, "schedule", "full")
 
 
 def _sha(path) -> str:
@@ -177,9 +194,10 @@ def inputs_hash(ctx: RobustContext, n: int) -> str:
     files, the uncertainty file, the design artifact (or the governor's design), the
     seed, the sample count and the evaluation options."""
     plant = LOOP_PLANTS[ctx.loop]
-    files = {"uncertainty": _sha(ctx.uncertainty), "parameters": _sha(data_path(f"{plant}.toml"))}
-    if ctx.artifact:
-        files["artifact"] = _sha(ctx.artifact)
+    files = {"uncertainty": _sha(uncertainty_file(ctx)),
+             "parameters": _sha(data_path(f"{plant}.toml"))}
+    if artifact_file(ctx) is not None:
+        files["artifact"] = _sha(artifact_file(ctx))
     doc = {"loop": ctx.loop, "files": files, "governor_design": ctx.governor_design,
            "seed": ctx.seed, "samples": int(n), "nonlinear": ctx.nonlinear,
            "step_duration": ctx.step_duration}
@@ -242,13 +260,13 @@ class _Evaluator:
         self.definition = loop_definition(ctx.loop)
         self.plant = self.definition.load_plant()
         self.uncertainty: UncertaintySet = load_uncertainty(
-            self.plant, ctx.uncertainty,
+            self.plant, uncertainty_file(ctx),
             operating=_operating_variables(self.definition, self.plant))
         self.schedule = self.fixed = None
         if ctx.governor_design is not None:
             design = design_from_dict(json.loads(ctx.governor_design), "governor design")
         else:
-            design = load_artifact(ctx.artifact, loop=ctx.loop)
+            design = load_artifact(artifact_file(ctx), loop=ctx.loop)
         if isinstance(design, GainSchedule):
             self.schedule = design
             self.spec = design.spec
@@ -855,7 +873,7 @@ def robust_design(loop: str, models: int = 12, *, seed: int = 0, worst_budget: i
     values = ([wc["values_si"][n] for n in _evaluator(ctx).uncertainty.names]
               if wc.get("found") else None)
     out = robust_tune(ctx, models, worst_values=values)
-    out.update(loop=loop, seed=seed, uncertainty_file=ctx.uncertainty,
+    out.update(loop=loop, seed=seed, uncertainty_file=str(uncertainty_file(ctx)),
                worst_case=None if not wc else {k: wc.get(k) for k in
                                                ("objective", "value", "parameters",
                                                 "monte_carlo_minimum", "evaluations")})
