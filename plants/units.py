@@ -3,6 +3,12 @@
 Inside turboctl every number is SI (Pa, m, m^3/s, kg/s, rad, rad/s, K, N, A). Parameter
 files, the command line and the report accept and show engineering units; this module is
 the only place that converts between the two.
+
+The pint registry is built on first use (:func:`unit_registry`; ``ureg`` is the same
+object): importing pint and parsing its definitions costs about 0.3 s, which a command
+that converts no unit (``turboctl --help``) should not pay. The parsed definitions are
+cached on disk (pint's own cache, in :func:`plants.cache.cache_folder`), which cuts the
+build from about 0.15 s to 0.02 s; ``TURBOCTL_UNIT_CACHE=0`` builds without it.
 """
 
 from __future__ import annotations
@@ -10,24 +16,90 @@ from __future__ import annotations
 import functools
 import math
 import numbers
+import os
 import re
-
-import pint
+import shutil
+import tempfile
+import threading
 
 from .limits import MAX_GRID_POINTS, MAX_LIST_TEXT, MAX_UNIT_EXPONENT, MAX_VALUE_TEXT
 
-__all__ = ["ureg", "to_si", "from_si", "parse_quantity", "parse_typed_value", "parse_value_list",
-           "parse_count", "check_unit_text", "format_value"]
+__all__ = ["ureg",  # noqa: F822 (built on first use, by __getattr__)
+           "unit_registry", "to_si", "from_si", "parse_quantity", "parse_typed_value",
+           "parse_value_list", "parse_count", "check_unit_text", "format_value"]
 
-ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
-ureg.define("percent_stroke = 0.01 = pct_stroke")
+#: the options of turboctl's registry (also part of what pint's cache is keyed on)
+_REGISTRY_OPTIONS = {"autoconvert_offset_to_baseunit": True}
+_registry = None
+_registry_lock = threading.Lock()
+
+
+def unit_registry():
+    """The one pint ``UnitRegistry`` of turboctl, built on the first call (thread-safe);
+    the module attribute ``ureg`` is the same object."""
+    global _registry
+    if _registry is None:
+        with _registry_lock:
+            if _registry is None:
+                _registry = _build_registry()
+    return _registry
+
+
+def _build_registry():
+    import pint
+
+    folder = _definitions_cache(pint)
+    registry = None
+    if folder is not None:
+        try:
+            registry = pint.UnitRegistry(cache_folder=folder, **_REGISTRY_OPTIONS)
+        except Exception:  # an unreadable cache: build from the definitions, as without
+            registry = None
+    if registry is None:
+        registry = pint.UnitRegistry(**_REGISTRY_OPTIONS)
+    registry.define("percent_stroke = 0.01 = pct_stroke")
+    return registry
+
+
+def _definitions_cache(pint):
+    """The folder of pint's parsed definitions, filled whole before anyone reads it:
+    pint writes its cache files in place, so a second process could read a half-written
+    one; here the folder is filled under a temporary name and renamed into place once.
+    ``None`` (build without a cache) when switched off or the folder cannot be written."""
+    if os.environ.get("TURBOCTL_UNIT_CACHE", "1") == "0":
+        return None
+    from .cache import cache_folder
+
+    folder = cache_folder() / f"pint-{pint.__version__}"
+    if folder.is_dir():
+        return folder
+    tmp = None
+    try:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        tmp = tempfile.mkdtemp(dir=folder.parent, prefix=".pint-")
+        pint.UnitRegistry(cache_folder=tmp, **_REGISTRY_OPTIONS)
+        os.replace(tmp, folder)
+        tmp = None
+    except Exception:  # no writable cache, or another process renamed its copy first
+        pass
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return folder if folder.is_dir() else None
+
+
+def __getattr__(name):
+    # ``plants.units.ureg``: the registry, built on first use
+    if name == "ureg":
+        return unit_registry()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @functools.lru_cache(maxsize=512)
 def _unit(unit: str):
     check_unit_text(unit)
     try:
-        return ureg.Unit(unit)
+        return unit_registry().Unit(unit)
     except Exception as exc:  # pint raises several types for a bad unit string
         raise ValueError(f"unknown unit {unit!r}") from exc
 
@@ -161,7 +233,7 @@ def parse_quantity(text: str | float | int, si_unit: str) -> float:
             f"expected that of {si_unit} ({target.dimensionality})"
         )
     try:
-        value = float(ureg.Quantity(magnitude, given).to(target).magnitude)
+        value = float(unit_registry().Quantity(magnitude, given).to(target).magnitude)
     except (OverflowError, ZeroDivisionError):
         value = math.inf
     except Exception as exc:  # pint: offset units in a product (degC/s) and the like
@@ -173,12 +245,12 @@ def parse_quantity(text: str | float | int, si_unit: str) -> float:
 
 def to_si(value: float, unit: str, si_unit: str) -> float:
     """Convert ``value`` given in ``unit`` to ``si_unit``."""
-    return float(ureg.Quantity(value, _unit(unit)).to(_unit(si_unit)).magnitude)
+    return float(unit_registry().Quantity(value, _unit(unit)).to(_unit(si_unit)).magnitude)
 
 
 def from_si(value: float, si_unit: str, unit: str) -> float:
     """Convert an SI ``value`` in ``si_unit`` to the display ``unit``."""
-    return float(ureg.Quantity(value, _unit(si_unit)).to(_unit(unit)).magnitude)
+    return float(unit_registry().Quantity(value, _unit(si_unit)).to(_unit(unit)).magnitude)
 
 
 def format_value(value: float, digits: int = 6) -> str:

@@ -42,7 +42,7 @@ import numpy as np
 from plants.limits import MAX_RECORD_BYTES, MAX_RECORD_ROWS, max_samples
 from plants.ranges import check_value
 from plants.suggest import did_you_mean
-from plants.units import check_unit_text, from_si, parse_quantity, ureg
+from plants.units import check_unit_text, from_si, parse_quantity, unit_registry
 
 from .errors import DataError
 from .files import atomic_write_text
@@ -431,7 +431,7 @@ def _column_kind(plant, col: str, source: str) -> tuple[str, str]:
 
 
 def _check_unit(col: str, unit: str | None, si_unit: str, source: str) -> str:
-    dimensionless = ureg.Unit(si_unit).dimensionless if si_unit else True
+    dimensionless = unit_registry().Unit(si_unit).dimensionless if si_unit else True
     if unit is None:
         if dimensionless:
             return ""
@@ -459,6 +459,7 @@ def _to_si_array(values: np.ndarray, unit: str, si_unit: str) -> np.ndarray:
     if not unit or unit == si_unit:
         return values.astype(float)
     with np.errstate(over="ignore", invalid="ignore"):
+        ureg = unit_registry()
         return np.asarray(ureg.Quantity(values, ureg.Unit(unit)).to(
             ureg.Unit(si_unit)).magnitude, dtype=float)
 
