@@ -19,7 +19,6 @@ from collections.abc import Iterable, Mapping
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import least_squares
 
 from plants.errors import ArgumentTypeError, SignalError, SteadyStateError
 from plants.quiet import quiet_native_output
@@ -479,6 +478,9 @@ def _solve(prob: _Problem, z0, q, lo, hi, s: Structure, method, tol, start=None)
 
 
 def _least_squares(prob: _Problem, z0, q, lo, hi):
+    # scipy.optimize costs about 0.3 s to import: only a trim that needs it pays
+    from scipy.optimize import least_squares
+
     rj = prob.residual_jacobian
 
     def fun(z):

@@ -13,12 +13,9 @@ import shlex
 import sys
 from pathlib import Path
 
-import numpy as np
-
 import plants
 from plants.atmosphere import ENVELOPE_DAYS, AmbientDay, ambient_day
 from plants.errors import ParameterError, SignalError
-from plants.ranges import allow_out_of_range
 from plants.units import format_value, from_si, parse_typed_value
 from validation.errors import OutputError
 from validation.files import (
@@ -27,13 +24,13 @@ from validation.files import (
     check_output_file,
     check_output_folder,
 )
-from validation.provenance import provenance_stamp
 
 from . import __version__
 
-# Heavy imports (linearize, design, validation's studies, python-control, scipy,
-# matplotlib) stay inside the functions that use them: `turboctl --help` loads every
-# command module, and they would add about a second to it.
+# Heavy imports (numpy, plants.ranges, validation.provenance and the stages' numerics,
+# python-control, scipy, matplotlib) stay inside the functions that use them: `turboctl
+# --help` loads every command module and this one, and must load none of them
+# (tests/test_startup.py). `plants` and `plants.units` are light until first used.
 
 __all__ = [
     "add_range_option",
@@ -87,6 +84,8 @@ def range_context(args):
     if not getattr(args, "allow_out_of_range", False):
         yield
         return
+
+    from plants.ranges import allow_out_of_range
 
     with allow_out_of_range() as allowed:
         args.out_of_range = allowed
@@ -234,6 +233,8 @@ def set_invocation(argv: list[str] | None, args=None) -> None:
 def provenance() -> dict:
     """The provenance stamp of this run (:func:`validation.provenance.provenance_stamp`
     with the invocation recorded by :func:`set_invocation`)."""
+    from validation.provenance import provenance_stamp
+
     return provenance_stamp(_INVOCATION["command"], _INVOCATION["files"],
                             seed=_INVOCATION["seed"], version=__version__)
 
@@ -465,6 +466,8 @@ def initial_point(plant, path: str | None):
     ``plant``), or None; a clear SignalError for a missing, unreadable or foreign file."""
     if path is None:
         return None
+    import numpy as np
+
     try:
         with open(path, encoding="utf-8") as fh:
             data = json.load(fh)
@@ -695,6 +698,8 @@ def point_json(plant, op) -> dict:
 
 def model_json(plant, sys, op) -> dict:
     """A linear model as JSON: A, B, C, D, signal names, operating point, units (SI)."""
+    import numpy as np
+
     pt = point_json(plant, op)
     return {
         "plant": plant.name,

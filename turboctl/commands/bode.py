@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from plants.errors import SignalError
 from plants.limits import MAX_SWEEP_POINTS, check_count
 from plants.units import from_si
@@ -18,9 +16,9 @@ from ..common import (
     values,
 )
 
-# Heavy imports (linearize, design, validation's studies, python-control, scipy,
+# Heavy imports (numpy, linearize, design, validation's studies, python-control, scipy,
 # matplotlib) stay inside the functions that use them: `turboctl --help` loads every
-# command module, and they would add about a second to it.
+# command module, and must load none of them (tests/test_startup.py).
 
 #: Most frequencies of the linear curve and of the sinestream (nonlinear runs).
 MAX_NONLINEAR_POINTS = 1000  # each one nonlinear simulation
@@ -60,6 +58,8 @@ def _gain_factor(plant, input_name, output_name):
 
 
 def run(args):
+    import numpy as np
+
     from linearize import linearize
     from validation.frequency_response import linear_response, sinestream
 
@@ -119,6 +119,7 @@ def load(args):
 
 def _plot(plant, args, f, g, factor, unit, est):
     import matplotlib
+    import numpy as np
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

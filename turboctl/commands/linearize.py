@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..common import (
     add_point_arguments,
     ambient_json,
@@ -15,9 +13,9 @@ from ..common import (
     print_table,
 )
 
-# Heavy imports (linearize, design, validation's studies, python-control, scipy,
+# Heavy imports (numpy, linearize, design, validation's studies, python-control, scipy,
 # matplotlib) stay inside the functions that use them: `turboctl --help` loads every
-# command module, and they would add about a second to it.
+# command module, and must load none of them (tests/test_startup.py).
 
 
 def register(sub):
@@ -40,6 +38,8 @@ def register(sub):
 
 
 def run(args):
+    import numpy as np
+
     from linearize import linearize
 
     plant = load_plant(args.plant, args.set, args.params)

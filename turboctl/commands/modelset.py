@@ -6,7 +6,6 @@ import math
 
 from plants.errors import ParameterError, SignalError
 from plants.limits import MAX_GRID_POINTS, check_count
-from plants.ranges import refuse_or_record
 from plants.units import format_value, from_si, parse_typed_value, parse_value_list
 
 from ..common import (
@@ -21,9 +20,9 @@ from ..common import (
     write_json,
 )
 
-# Heavy imports (linearize, design, validation's studies, python-control, scipy,
+# Heavy imports (numpy, linearize, design, validation's studies, python-control, scipy,
 # matplotlib) stay inside the functions that use them: `turboctl --help` loads every
-# command module, and they would add about a second to it.
+# command module, and must load none of them (tests/test_startup.py).
 
 
 def register(sub):
@@ -62,6 +61,8 @@ def _value(plant, name: str, text: str) -> float:
         raise SignalError(f"--grid {name}={text[:60]}: {exc}") from None
     reason = spec.check(value)
     if reason:
+        from plants.ranges import refuse_or_record  # imports numpy: not at --help
+
         refuse_or_record(f"parameter {name} = {text[:60]}: {reason}", ParameterError)
     return value
 

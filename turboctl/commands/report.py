@@ -8,11 +8,19 @@ from validation.errors import DataError
 
 from ..common import load_plant, output_folder, provenance
 from ..progress import ProgressBar
-from ..report import REPORT_MARKER, is_report_folder, summary, write_report
 
-# Heavy imports (linearize, design, validation's studies, python-control, scipy,
-# matplotlib) stay inside the functions that use them: `turboctl --help` loads every
-# command module, and they would add about a second to it.
+# Heavy imports (numpy, turboctl.report, linearize, design, validation's studies,
+# python-control, scipy, matplotlib) stay inside the functions that use them: `turboctl
+# --help` loads every command module, and must load none of them (tests/test_startup.py).
+
+
+def report_folder(text: str):
+    """argparse ``type`` of ``--out``: a folder replaced only when it is a report
+    (:func:`turboctl.report.is_report_folder`); turboctl.report, which imports numpy, is
+    loaded when a report command line is parsed, not when the parser is built."""
+    from ..report import REPORT_MARKER, is_report_folder
+
+    return output_folder(is_report_folder, REPORT_MARKER)(text)
 
 
 def register(sub):
@@ -26,7 +34,7 @@ def register(sub):
         "file); anything else is refused before computing. Exit status 1 if any check "
         "fails, unless --allow-fail.")
     p.add_argument("--out", default="report", metavar="DIR",
-                   type=output_folder(is_report_folder, REPORT_MARKER),
+                   type=report_folder,
                    help="output folder (default: ./report)")
     p.add_argument("--quick", action="store_true", help="coarse grids, fewer cases")
     p.add_argument("--allow-fail", action="store_true",
@@ -63,6 +71,8 @@ def check_data(args) -> None:
 
 def run(args):
     from validation.report_content import build_sections, load_loop_artifacts, report_parts
+
+    from ..report import summary, write_report
 
     check_data(args)
     data = {"plant": args.data_plant, "files": args.data, "free": args.fit} if args.data \

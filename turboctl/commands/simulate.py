@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 from plants.errors import SignalError
 from plants.limits import check_samples
 from plants.units import format_value, from_si
@@ -22,9 +20,9 @@ from ..common import (
     write_csv,
 )
 
-# Heavy imports (linearize, design, validation's studies, python-control, scipy,
+# Heavy imports (numpy, linearize, design, validation's studies, python-control, scipy,
 # matplotlib) stay inside the functions that use them: `turboctl --help` loads every
-# command module, and they would add about a second to it.
+# command module, and must load none of them (tests/test_startup.py).
 
 
 def register(sub):
@@ -50,6 +48,8 @@ def register(sub):
 
 
 def run(args):
+    import numpy as np
+
     plant = load_plant(args.plant, args.set, args.params)
     if not 0 < args.duration < 1e6 or args.samples < 2:
         raise SignalError("--duration must be > 0 s and finite (below 1e6 s), --samples >= 2")

@@ -5,8 +5,7 @@ from __future__ import annotations
 import csv
 import io
 import sys
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from plants.errors import SignalError
 from plants.limits import MAX_SWEEP_POINTS, check_count
@@ -28,9 +27,12 @@ from ..common import (
     write_csv,
 )
 
-# Heavy imports (linearize, design, validation's studies, python-control, scipy,
+if TYPE_CHECKING:
+    import numpy as np
+
+# Heavy imports (numpy, linearize, design, validation's studies, python-control, scipy,
 # matplotlib) stay inside the functions that use them: `turboctl --help` loads every
-# command module, and they would add about a second to it.
+# command module, and must load none of them (tests/test_startup.py).
 
 
 def register(sub):
@@ -73,6 +75,8 @@ def register(sub):
 
 
 def sweep(plant, text: str) -> tuple[str, np.ndarray]:
+    import numpy as np
+
     if "=" not in text:
         raise SignalError(f"--input {text!r}: expected NAME=START:STOP:COUNT")
     name, rng = (s.strip() for s in text.split("=", 1))
