@@ -38,10 +38,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
-import matplotlib
-import matplotlib.pyplot as plt
 import numpy as np
-from scipy import stats
 
 from linearize import trim
 from linearize.arguments import name_list
@@ -59,6 +56,9 @@ __all__ = [
     "initial_condition",
     "initial_operating_point",
     "replay",
+    "simulated_output",
+    "REPLAY_CHUNK",
+    "FIGURE_POINTS",
     "OutputFit",
     "output_fit",
     "RecordComparison",
@@ -72,6 +72,18 @@ __all__ = [
 
 #: Settling band, fraction of the step's change.
 SETTLING_BAND = 0.02
+
+#: Records longer than this many samples are replayed in chunks of it (each from the last
+#: state of the one before, keeping only the measured outputs), so that the memory of a
+#: replay does not grow with the plant's signals times the record's length: a 1e6-row
+#: record stays under 500 MB (docs/measured-data.md). Shorter records are replayed in one
+#: run, as ``plant.simulate`` does.
+REPLAY_CHUNK = 20_000
+
+#: Most points of one trace in a figure: longer traces are drawn from the smallest and
+#: largest sample of each of ``FIGURE_POINTS / 2`` time buckets, which keeps every peak
+#: (figures only: every metric uses every sample).
+FIGURE_POINTS = 10_000
 
 
 # --------------------------------------------------------------- initial condition
@@ -156,20 +168,62 @@ def initial_operating_point(plant, record: Record, mode: str = "fixed", **trim_k
                         f"its first sample: {exc}") from None
 
 
-def replay(plant, record: Record, mode: str = "fixed", operating_point=None):
+def replay(plant, record: Record, mode: str = "fixed", operating_point=None, *,
+           outputs: Sequence[str] | None = None, chunk: int | None = REPLAY_CHUNK):
     """Simulate ``plant`` with ``record``'s measured inputs from the trimmed first sample.
+
+    A record of more than ``chunk`` samples (default :data:`REPLAY_CHUNK`) is replayed in
+    chunks of ``chunk`` output intervals, each continuing from the last state of the one
+    before (the integrator restarts there: the results agree with one run to the
+    integration tolerance), and only ``outputs`` are kept (default: those the record
+    measures). ``chunk=None`` or ``0`` replays in one run whatever the length.
 
     Returns
     -------
     control.TimeResponseData
-        On the record's time samples.
+        On the record's time samples: every signal of the plant, or (chunked) the kept
+        outputs only, labelled (read them by label, :func:`simulated_output`).
     """
     op = operating_point or initial_operating_point(plant, record, mode)
     try:
         with quiet_native_output():  # CVODES warnings of a failing run stay off stderr
-            return plant.simulate(record.time, inputs=dict(record.inputs), x0=op)
+            if not chunk or record.n_samples <= chunk:
+                return plant.simulate(record.time, inputs=dict(record.inputs), x0=op)
+            return _replay_in_chunks(plant, record, op, outputs, int(chunk))
     except SimulationError as exc:
         raise SimulationError(f"record {record.name!r}: {exc}") from None
+
+
+def _replay_in_chunks(plant, record: Record, op, outputs, chunk: int):
+    import control
+
+    names = list(record.outputs) if outputs is None else list(outputs)
+    rows = [plant.output_index(k) for k in names]
+    n = record.n_samples
+    y = np.empty((len(rows), n))
+    # after the first chunk the start is a state vector, whose inputs default to the
+    # nominal ones: the inputs the record lacks keep the operating point's values
+    lacking = {k: float(v) for k, v in zip(plant.input_names, op.inputs)
+               if k not in record.inputs}
+    x0, a = op, 0
+    while a < n - 1:
+        b = min(a + chunk, n - 1)
+        part = slice(a, b + 1)
+        inputs = {k: v[part] for k, v in record.inputs.items()}
+        if a > 0:
+            inputs.update(lacking)
+        r = plant.simulate(record.time[part], inputs=inputs, x0=x0)
+        y[:, part] = np.asarray(r.y)[rows]  # .y, .x: never squeezed
+        x0, a = np.asarray(r.x)[:, -1].copy(), b
+    return control.TimeResponseData(record.time, y, output_labels=names, issiso=False,
+                                    sysname=plant.name, title=f"{plant.name} replay of "
+                                    f"{record.name} (chunks of {chunk} samples)")
+
+
+def simulated_output(response, name: str) -> np.ndarray:
+    """The simulated output ``name`` of a :func:`replay` (whole or chunked)."""
+    labels = list(response.output_labels)
+    return np.asarray(response.y)[labels.index(name)]
 
 
 # ------------------------------------------------------------------------ metrics
@@ -301,7 +355,7 @@ class RecordComparison:
     fits: dict[str, OutputFit]
 
     def simulated(self, output: str, plant) -> np.ndarray:
-        return self.response.outputs[plant.output_index(output)]
+        return simulated_output(self.response, output)
 
 
 @dataclass
@@ -471,7 +525,7 @@ def compare(plant, records: Sequence[Record], outputs: Sequence[str] | None = No
     results = []
     for rec in records:
         op = initial_operating_point(plant, rec, mode)
-        resp = replay(plant, rec, mode, op)
+        resp = replay(plant, rec, mode, op, outputs=[k for k in measured if k in rec.outputs])
         k = rec.step_index()
         fits = {}
         for name in measured:
@@ -479,7 +533,7 @@ def compare(plant, records: Sequence[Record], outputs: Sequence[str] | None = No
                 continue
             try:
                 fits[name] = output_fit(name, rec.time, rec.outputs[name],
-                                        resp.outputs[plant.output_index(name)], k,
+                                        simulated_output(resp, name), k,
                                         rec.rest_value(name))
             except DataError as exc:
                 raise DataError(f"record {rec.name!r} ({rec.source}): {exc}") from None
@@ -498,6 +552,8 @@ def repeat_statistics(records: Sequence[Record], outputs: Sequence[str] | None =
     """
     if not 0 < confidence < 1:
         raise DataError(f"confidence {confidence} must lie in (0, 1)")
+    from scipy import stats
+
     outputs = measured_outputs(records, outputs)
     result = []
     for gname, group in group_repeats(records).items():
@@ -542,7 +598,10 @@ def comparison_figures(comparison: Comparison, other: Comparison | None = None) 
     list of (str, matplotlib.figure.Figure)
         File-name stem and figure; the caller saves and closes them.
     """
+    import matplotlib
+
     matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
 
     plant = comparison.plant
     figures = []
@@ -558,16 +617,18 @@ def comparison_figures(comparison: Comparison, other: Comparison | None = None) 
             def disp(v, sig=sig):
                 return _display(v, sig)
 
-            ax.plot(t, disp(rc.record.outputs[name]), ".", ms=2.5, color="0.45",
-                    label="measured")
+            ax.plot(*_figure_trace(t, disp(rc.record.outputs[name])), ".", ms=2.5,
+                    color="0.45", label="measured")
             f = rc.fits[name]
-            ax.plot(t, disp(rc.simulated(name, plant)), "-", lw=1.5, color="C0",
+            ax.plot(*_figure_trace(t, disp(rc.simulated(name, plant))), "-", lw=1.5,
+                    color="C0",
                     label=f"{comparison.label} (dev {100 * f.deviation:.1f} %, "
                           f"NRMSE {100 * f.nrmse:.1f} %)")
             if rc.record.name in others and name in others[rc.record.name].fits:
                 orc = others[rc.record.name]
                 of = orc.fits[name]
-                ax.plot(t, disp(orc.simulated(name, other.plant)), "--", lw=1.5,
+                ax.plot(*_figure_trace(t, disp(orc.simulated(name, other.plant))), "--",
+                        lw=1.5,
                         color="C3", label=f"{other.label} (dev {100 * of.deviation:.1f} %, "
                                           f"NRMSE {100 * of.nrmse:.1f} %)")
             ax.set_ylabel(f"{name} [{sig.display_unit}]")
@@ -586,9 +647,12 @@ def comparison_figures(comparison: Comparison, other: Comparison | None = None) 
         for ax, name in zip(axes[:, 0], names):
             sig = plant.outputs[plant.output_index(name)]
             m, s = g.mean[name], g.std[name]
-            ax.fill_between(g.time, _display(m - 2 * s, sig), _display(m + 2 * s, sig),
+            keep = _figure_samples(g.time, m)
+            ax.fill_between(g.time[keep], _display(m[keep] - 2 * s[keep], sig),
+                            _display(m[keep] + 2 * s[keep], sig),
                             color="C1", alpha=0.3, label="mean +- 2 s")
-            ax.plot(g.time, _display(m, sig), color="C1", lw=1.2, label=f"mean of {g.n}")
+            ax.plot(g.time[keep], _display(m[keep], sig), color="C1", lw=1.2,
+                    label=f"mean of {g.n}")
             ax.set_ylabel(f"{name} [{sig.display_unit}]")
             ax.grid(True, alpha=0.3)
             ax.legend(loc="best", fontsize=7)
@@ -597,6 +661,32 @@ def comparison_figures(comparison: Comparison, other: Comparison | None = None) 
         fig.tight_layout()
         figures.append((f"repeats_{_safe(g.group)}", fig))
     return figures
+
+
+def _figure_samples(t, y, limit: int = FIGURE_POINTS) -> np.ndarray:
+    """Indices of the samples a figure draws of trace ``y`` over ``t``: all of them up to
+    ``limit``, else the smallest and the largest of each of ``limit / 2`` equal runs of
+    samples, in time order (every peak stays; the figure is all that is thinned)."""
+    n = np.asarray(t).size
+    if n <= limit:
+        return np.arange(n)
+    y = np.asarray(y, dtype=float)
+    buckets = max(limit // 2, 1)
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    lows = np.minimum.reduceat(y, edges[:-1])
+    highs = np.maximum.reduceat(y, edges[:-1])
+    keep = [0, n - 1]
+    for a, b, lo, hi in zip(edges[:-1], edges[1:], lows, highs):
+        seg = y[a:b]
+        keep.append(a + int(np.argmax(seg == lo)))
+        keep.append(a + int(np.argmax(seg == hi)))
+    return np.unique(np.asarray(keep))
+
+
+def _figure_trace(t, y):
+    """``(t, y)`` as a figure draws them (:func:`_figure_samples`)."""
+    keep = _figure_samples(t, y)
+    return np.asarray(t)[keep], np.asarray(y)[keep]
 
 
 def _display(values, sig) -> np.ndarray:

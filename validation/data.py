@@ -30,16 +30,21 @@ File format (CSV; ``,``, ``;`` or tab separated; ``#`` starts a comment line)::
 
 from __future__ import annotations
 
+import codecs
 import csv
 import io
+import itertools
+import math
+import os
 import re
+from array import array
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from plants.limits import MAX_RECORD_BYTES, MAX_RECORD_ROWS, max_samples
+from plants.limits import MAX_RECORD_BYTES, MAX_RECORD_ROWS
 from plants.ranges import check_value
 from plants.suggest import did_you_mean
 from plants.units import check_unit_text, from_si, parse_quantity, unit_registry
@@ -194,18 +199,16 @@ def read_record(source, plant, *, name: str | None = None, ignore: Iterable[str]
                                  min_samples=min_samples, first_line=None)
     try:
         with open(path, "rb") as fh:
-            raw = fh.read(MAX_RECORD_BYTES + 1)
-        text = raw.decode("utf-8-sig")
+            # streamed: the rows become numbers as they are read, column by column, so a
+            # long record never exists as a table of strings (docs/measured-data.md)
+            meta, header, rows, first_line = _parse_csv_lines(_text_lines(fh, path),
+                                                              str(path))
     except FileNotFoundError:
         raise DataError(f"{path}: no such data file") from None
     except IsADirectoryError:
         raise DataError(f"{path}: is a folder, not a data file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise DataError(f"{path}: cannot read ({exc})") from None
-    if len(raw) > MAX_RECORD_BYTES:
-        raise DataError(f"{path}: larger than {MAX_RECORD_BYTES} bytes, the limit of a "
-                        f"record file (plants/limits.py)")
-    meta, header, rows, first_line = _parse_csv_text(text, str(path))
     return record_from_table(plant, header, rows, source=str(path),
                              name=name or meta.get("record") or path.stem, ignore=ignore,
                              min_samples=min_samples, first_line=first_line, metadata=meta)
@@ -250,29 +253,71 @@ def _pandas_read(path: Path, suffix: str):
         raise DataError(f"{path}: pandas cannot read it ({exc})") from None
 
 
-def _parse_csv_text(text: str, source: str):
-    """Split comment metadata, header and rows; returns line numbers for messages."""
-    lines = text.splitlines()
+#: bytes read from a record file at a time
+_READ_BLOCK = 1 << 20
+
+
+def _text_lines(fh, path):
+    """The lines of a record file (binary ``fh``, UTF-8 with or without a byte-order
+    mark), without their line breaks, read a block at a time: the lines ``str.splitlines``
+    gives of the whole text. The size limit :data:`MAX_RECORD_BYTES` is checked before
+    anything is read (a regular file) and while reading (anything else)."""
+    try:
+        size = os.fstat(fh.fileno()).st_size
+    except (OSError, AttributeError, io.UnsupportedOperation):
+        size = 0
+    if size > MAX_RECORD_BYTES:
+        raise DataError(f"{path}: larger than {MAX_RECORD_BYTES} bytes, the limit of a "
+                        f"record file (plants/limits.py)")
+    decoder = codecs.getincrementaldecoder("utf-8-sig")()
+    carry, total = "", 0
+    while True:
+        block = fh.read(_READ_BLOCK)
+        total += len(block)
+        if total > MAX_RECORD_BYTES:
+            raise DataError(f"{path}: larger than {MAX_RECORD_BYTES} bytes, the limit of a "
+                            f"record file (plants/limits.py)")
+        text = carry + decoder.decode(block, final=not block)
+        if not block:
+            yield from text.splitlines()
+            return
+        lines = text.splitlines(keepends=True)
+        carry = ""
+        # the last line may go on in the next block (and a "\r" be half of a "\r\n")
+        if lines and (len(lines[-1].splitlines()[0]) == len(lines[-1])
+                      or lines[-1].endswith("\r")):
+            carry = lines.pop()
+        for line in lines:
+            yield line.splitlines()[0]
+
+
+def _parse_csv_lines(lines, source: str):
+    """Split comment metadata, header and rows of the lines of a CSV file; the rows are
+    returned as :class:`_NumberColumns` (numbers by column, with the file line of every
+    row for messages), so that a long record is never held as strings."""
+    lines = iter(lines)
     meta: dict[str, str] = {}
     k = 0
-    while k < len(lines) and (not lines[k].strip() or lines[k].lstrip().startswith("#")):
-        body = lines[k].lstrip().lstrip("#").strip()
+    line = next(lines, None)
+    while line is not None and (not line.strip() or line.lstrip().startswith("#")):
+        body = line.lstrip().lstrip("#").strip()
         m = re.match(r"^([A-Za-z_][A-Za-z0-9_ ]*?)\s*[:=]\s*(.*)$", body)
         if m:
             meta[m.group(1).strip()] = m.group(2).strip()
         k += 1
-    if k >= len(lines):
+        line = next(lines, None)
+    if line is None:
         raise DataError(f"{source}: no header line (expected e.g. 'time [s],current [A],...')")
-    header_line = lines[k]
+    header_line = line
     delimiter = max(",;\t", key=header_line.count)
     if header_line.count(delimiter) == 0:
         delimiter = ","
-    reader = csv.reader(iter(lines[k:]), delimiter=delimiter)
+    reader = csv.reader(itertools.chain([header_line], lines), delimiter=delimiter)
     try:
         header = [c.strip() for c in next(reader)]
     except csv.Error as exc:
         raise DataError(f"{source}: line {k + 1}: not CSV ({exc})") from None
-    rows, numbers = [], []
+    table = _NumberColumns(len(header))
     for j, row in enumerate(_rows(reader, source, k)):
         line = k + 2 + j
         if not row or all(not c.strip() for c in row) or row[0].lstrip().startswith("#"):
@@ -280,12 +325,43 @@ def _parse_csv_text(text: str, source: str):
         if len(row) != len(header):
             raise DataError(f"{source}: line {line}: {len(row)} cells for {len(header)} "
                             f"columns")
-        rows.append(row)
-        numbers.append(line)
-        if len(rows) > MAX_RECORD_ROWS:
+        table.add(row, line)
+        if len(table) > MAX_RECORD_ROWS:
             raise DataError(f"{source}: more than {MAX_RECORD_ROWS} rows, the limit of a "
                             f"record (plants/limits.py)")
-    return meta, header, rows, numbers
+    return meta, header, table, table.lines
+
+
+class _NumberColumns:
+    """The rows of a CSV file as numbers, column by column (8 bytes a cell instead of a
+    string object): each column's values, its first cell that is not a finite number
+    (``(row, cell text, value or None)``, reported only if the column is used, as the
+    table of strings would be) and the file line of every row."""
+
+    def __init__(self, ncols: int):
+        self.columns = [array("d") for _ in range(ncols)]
+        self.first_bad: list = [None] * ncols
+        self.lines = array("q")
+
+    def __len__(self) -> int:
+        return len(self.lines)
+
+    def add(self, row, line: int) -> None:
+        j = len(self.lines)
+        self.lines.append(line)
+        for c, cell in enumerate(row):
+            try:
+                v = float(cell.strip())
+            except ValueError:
+                v = None
+            if v is None or not math.isfinite(v):
+                if self.first_bad[c] is None:
+                    self.first_bad[c] = (j, cell, v)
+                v = math.nan
+            self.columns[c].append(v)
+
+    def column(self, c: int) -> tuple[np.ndarray, tuple | None]:
+        return np.frombuffer(self.columns[c], dtype=float).copy(), self.first_bad[c]
 
 
 def _rows(reader, source: str, k: int):
@@ -359,24 +435,35 @@ def record_from_table(plant, header: Sequence[str], rows: Sequence[Sequence], *,
     n = len(rows)
     if n < min_samples:
         raise DataError(f"{source}: {n} samples, at least {min_samples} needed")
-    limit = min(MAX_RECORD_ROWS, max_samples(plant.nstates + plant.ninputs + plant.noutputs))
-    if n > limit:
-        raise DataError(f"{source}: {n} samples; at most {limit} of plant {plant.name!r} "
-                        f"fit the memory budget of a replay (plants/limits.py)")
+    # the replay and the fit stream a record in chunks (validation.compare.REPLAY_CHUNK
+    # samples), so what a row costs is its own columns, not the plant's signals
+    if n > MAX_RECORD_ROWS:
+        raise DataError(f"{source}: {n} samples; at most {MAX_RECORD_ROWS} rows of a "
+                        f"record (plants/limits.py)")
     values: dict[str, np.ndarray] = {}
     for c, col, _kind, unit in columns:
-        raw = np.empty(n)
-        for j, row in enumerate(rows):
-            cell = row[c]
-            try:
-                v = float(cell.strip()) if isinstance(cell, str) else float(cell)
-            except (TypeError, ValueError):
-                raise DataError(f"{source}: column {col!r}, {where(j)}: {cell!r} is not a "
-                                f"number") from None
-            if not np.isfinite(v):
+        if isinstance(rows, _NumberColumns):  # a CSV file, read as numbers already
+            raw, bad = rows.column(c)
+            if bad is not None:
+                j, cell, v = bad
+                if v is None:
+                    raise DataError(f"{source}: column {col!r}, {where(j)}: {cell!r} is "
+                                    f"not a number")
                 raise DataError(f"{source}: column {col!r}, {where(j)}: value is "
                                 f"{'missing (NaN)' if np.isnan(v) else 'infinite'}")
-            raw[j] = v
+        else:
+            raw = np.empty(n)
+            for j, row in enumerate(rows):
+                cell = row[c]
+                try:
+                    v = float(cell.strip()) if isinstance(cell, str) else float(cell)
+                except (TypeError, ValueError):
+                    raise DataError(f"{source}: column {col!r}, {where(j)}: {cell!r} is "
+                                    f"not a number") from None
+                if not np.isfinite(v):
+                    raise DataError(f"{source}: column {col!r}, {where(j)}: value is "
+                                    f"{'missing (NaN)' if np.isnan(v) else 'infinite'}")
+                raw[j] = v
         values[col] = _to_si_array(raw, unit, _column_kind(plant, col, source)[1])
         if not np.all(np.isfinite(values[col])):
             j = int(np.flatnonzero(~np.isfinite(values[col]))[0])
