@@ -483,8 +483,8 @@ class Comparison:
 
 # ------------------------------------------------------------------------ drivers
 def compare(plant, records: Sequence[Record], outputs: Sequence[str] | None = None, *,
-            mode: str = "fixed", confidence: float = 0.95, label: str = "model"
-            ) -> Comparison:
+            mode: str = "fixed", confidence: float = 0.95, label: str = "model",
+            chunk: int | None = REPLAY_CHUNK) -> Comparison:
     """Replay every record through ``plant`` and measure the fit.
 
     Parameters
@@ -499,6 +499,9 @@ def compare(plant, records: Sequence[Record], outputs: Sequence[str] | None = No
         Confidence level of the repeatability.
     label : str
         Name of the model in figures (``"nominal"``, ``"calibrated"``).
+    chunk : int or None
+        Records of more samples are replayed in chunks of this many (see :func:`replay`);
+        None or 0: each in one run.
 
     Returns
     -------
@@ -525,7 +528,8 @@ def compare(plant, records: Sequence[Record], outputs: Sequence[str] | None = No
     results = []
     for rec in records:
         op = initial_operating_point(plant, rec, mode)
-        resp = replay(plant, rec, mode, op, outputs=[k for k in measured if k in rec.outputs])
+        resp = replay(plant, rec, mode, op, outputs=[k for k in measured if k in rec.outputs],
+                      chunk=chunk)
         k = rec.step_index()
         fits = {}
         for name in measured:

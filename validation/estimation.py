@@ -61,7 +61,13 @@ from plants.simulation import input_trajectory
 from plants.suggest import did_you_mean
 from plants.units import format_value, from_si, parse_typed_value
 
-from .compare import Comparison, compare, initial_condition, initial_operating_point
+from .compare import (
+    REPLAY_CHUNK,
+    Comparison,
+    compare,
+    initial_condition,
+    initial_operating_point,
+)
 from .data import Record, measured_outputs, noise_std, read_records
 from .errors import DataError, EstimationError
 from .files import atomic_write_text
@@ -233,7 +239,7 @@ class _RecordModel:
 
     def __init__(self, plant, record: Record, free: list[FreeParameter], outputs: list[str],
                  sigma: Mapping[str, float], mode: str, rtol: float, atol: float,
-                 fit_initial: bool):
+                 fit_initial: bool, chunk: int | None = REPLAY_CHUNK):
         self.plant = plant
         self.record = record
         self.free = free
@@ -256,9 +262,16 @@ class _RecordModel:
         for j, fp in enumerate(free):
             self.D[fp.index, j] = fp.scale
         self.trim_equations = _trim_equations(plant, self.structure)
-        self.integrator = _sensitivity_integrator(plant, t, nd, rtol, atol)
         rows = [plant.output_index(k) for k in self.outputs]
-        self.outputs_with_sens = _output_sensitivities(plant, rows, nd, t.size)
+        # (first sample, last sample, integrators, output map) of each chunk: one for the
+        # whole record up to `chunk` samples, else chunks of `chunk` intervals, each
+        # integrated from the last state and sensitivities of the one before, so that the
+        # memory of an evaluation is that of a chunk (the residuals and the Jacobian
+        # excepted: they are the least-squares problem)
+        self.chunks = []
+        for a, b, grid in _chunk_grids(t, chunk):
+            self.chunks.append((a, b, _sensitivity_integrator(plant, grid, nd, rtol, atol),
+                                _output_sensitivities(plant, rows, nd, b - a + 1)))
         self.measured = np.concatenate([record.outputs[k] for k in self.outputs])
         self.weights = np.concatenate([np.full(t.size, 1.0 / sigma[k]) for k in self.outputs])
         self.n_residuals = int(self.measured.size)
@@ -316,29 +329,58 @@ class _RecordModel:
         sx = self.sx
         nx, nd = self._nx, self._nd
         if jac:
-            w0 = np.concatenate([x0 / sx, (S0 / sx[:, None]).ravel(order="F")])
+            w = np.concatenate([x0 / sx, (S0 / sx[:, None]).ravel(order="F")])
         else:
-            w0 = np.concatenate([x0 / sx, np.zeros(nx * nd)])
-        integ = self.integrator[0 if jac else 1]
-        if jac:
-            out = integ(x0=w0, p=np.concatenate([p, self.D.ravel(order="F")]), u=self.u_mid)
-        else:
-            out = integ(x0=w0[:nx], p=p, u=self.u_mid)
-        wf = np.asarray(out["xf"])
-        X = np.hstack([x0[:, None], wf[:nx, :] * sx[:, None]])
-        if jac:
-            Sz = np.hstack([w0[nx:, None], wf[nx:, :]])
-            y, dy = self.outputs_with_sens(X, self.u_samples, p, Sz, self.D.ravel(order="F"))
-            y = np.asarray(y).ravel()
-            dy = np.asarray(dy)
-        else:
-            y = np.asarray(self.outputs_with_sens.values(X, self.u_samples, p)).ravel()
-            dy = None
+            w = x0 / sx
+        n = self.record.n_samples
+        y = np.empty(n * len(self.outputs))
+        dy = np.empty((y.size, nd)) if jac else None
+        Dvec = self.D.ravel(order="F")
+        x_start = x0
+        for a, b, integrators, outputs_map in self.chunks:
+            u_mid = self.u_mid[:, a:b]
+            if jac:
+                out = integrators[0](x0=w, p=np.concatenate([p, Dvec]), u=u_mid)
+            else:
+                out = integrators[1](x0=w, p=p, u=u_mid)
+            wf = np.asarray(out["xf"])
+            X = np.hstack([x_start[:, None], wf[:nx, :] * sx[:, None]])
+            U = self.u_samples[:, a:b + 1]
+            # output-major, as the measured vector: output j's samples a..b
+            at = (np.arange(len(self.outputs))[:, None] * n + np.arange(a, b + 1)).ravel()
+            if jac:
+                Sz = np.hstack([w[nx:, None], wf[nx:, :]])
+                yc, dyc = outputs_map(X, U, p, Sz, Dvec)
+                y[at] = np.asarray(yc).ravel()
+                dy[at] = np.asarray(dyc)
+            else:
+                y[at] = np.asarray(outputs_map.values(X, U, p)).ravel()
+            w, x_start = wf[:, -1].copy(), X[:, -1].copy()
         r = (y - self.measured) * self.weights
         if jac:
             J = dy * self.weights[:, None]
             return r, J[:, :len(self.free)], J[:, len(self.free):]
         return r, None, None
+
+
+def _chunk_grids(t: np.ndarray, chunk: int | None):
+    """``(a, b, grid)`` per chunk of the samples ``t``: the samples ``a .. b`` and the
+    integration grid: ``t`` itself for a record of at most ``chunk`` samples (or
+    ``chunk`` None or 0), else chunks of ``chunk`` intervals on grids relative to their
+    first sample (the plants are time-invariant), the same array for every chunk of a
+    uniformly sampled record, so that they share one integrator."""
+    n = t.size
+    if not chunk or n <= chunk:
+        return [(0, n - 1, t)]
+    h = (t[-1] - t[0]) / (n - 1)
+    uniform = bool(np.allclose(np.diff(t), h, rtol=0.0, atol=1e-9 * h))
+    out, a = [], 0
+    while a < n - 1:
+        b = min(a + int(chunk), n - 1)
+        grid = h * np.arange(b - a + 1.0) if uniform else t[a:b + 1] - t[a]
+        out.append((a, b, grid))
+        a = b
+    return out
 
 
 def _trim_equations(plant, s):
@@ -550,7 +592,8 @@ class EstimationResult:
 def fit(plant, records: Sequence[Record], free: Sequence, *,
         outputs: Sequence[str] | None = None, noise: Mapping[str, float] | None = None,
         mode: str = "fixed", fit_initial: bool = True, confidence: float = 0.95,
-        max_nfev: int = 40, rtol: float = 1e-6, atol: float = 1e-8) -> EstimationResult:
+        max_nfev: int = 40, rtol: float = 1e-6, atol: float = 1e-8,
+        chunk: int | None = REPLAY_CHUNK) -> EstimationResult:
     """Estimate ``free`` parameters of ``plant`` from ``records`` by least squares.
 
     Parameters
@@ -576,6 +619,10 @@ def fit(plant, records: Sequence[Record], free: Sequence, *,
         Most residual evaluations of the optimizer.
     rtol, atol : float
         CVODES tolerances (as :meth:`plants.model.Plant.simulate`).
+    chunk : int or None
+        A record of more samples is integrated (residuals, sensitivities, the
+        comparisons) in chunks of this many intervals, each from the last state of the
+        one before (:data:`validation.compare.REPLAY_CHUNK`); None or 0: in one run.
 
     Returns
     -------
@@ -605,8 +652,8 @@ def fit(plant, records: Sequence[Record], free: Sequence, *,
     fps = free_parameters(plant, free)
     measured = measured_outputs(records, outputs)
     sigma = _noise(records, measured, noise)
-    models = [_RecordModel(plant, r, fps, measured, sigma, mode, rtol, atol, fit_initial)
-              for r in records]
+    models = [_RecordModel(plant, r, fps, measured, sigma, mode, rtol, atol, fit_initial,
+                           chunk) for r in records]
     m = sum(rm.n_residuals for rm in models)
     n = len(fps)
     offsets = np.cumsum([0] + [rm.n_local for rm in models])
@@ -717,9 +764,10 @@ def fit(plant, records: Sequence[Record], free: Sequence, *,
         calibrated = plant.with_params(overrides)
     except ParameterError as exc:
         raise ParameterError(f"fit: the estimates are not admissible: {exc}") from None
-    before = compare(plant, records, measured, mode=mode, label="nominal")
+    before = compare(plant, records, measured, mode=mode, label="nominal", chunk=chunk)
     try:
-        after = compare(calibrated, records, measured, mode=mode, label="calibrated")
+        after = compare(calibrated, records, measured, mode=mode, label="calibrated",
+                        chunk=chunk)
     except (TrimError, SimulationError) as exc:
         raise SimulationError(f"fit: the calibrated plant fails on the records: {exc}") \
             from None
