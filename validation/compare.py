@@ -73,12 +73,13 @@ __all__ = [
 #: Settling band, fraction of the step's change.
 SETTLING_BAND = 0.02
 
-#: Records longer than this many samples are replayed in chunks of it (each from the last
-#: state of the one before, keeping only the measured outputs), so that the memory of a
-#: replay does not grow with the plant's signals times the record's length: a 1e6-row
-#: record stays under 500 MB (docs/measured-data.md). Shorter records are replayed in one
-#: run, as ``plant.simulate`` does.
-REPLAY_CHUNK = 20_000
+#: Records longer than this many samples are replayed (and fitted) in chunks of it, each
+#: from the last state of the one before, keeping only the measured outputs, so that the
+#: memory of a replay does not grow with the plant's signals times the record's length:
+#: a 1e6-row record stays under 500 MB (docs/measured-data.md; the work arrays of a
+#: chunk cost about 10 kB a sample in the fit). Shorter records are replayed in one run,
+#: as ``plant.simulate`` does.
+REPLAY_CHUNK = 5_000
 
 #: Most points of one trace in a figure: longer traces are drawn from the smallest and
 #: largest sample of each of ``FIGURE_POINTS / 2`` time buckets, which keeps every peak
