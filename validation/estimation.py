@@ -669,6 +669,9 @@ def fit(plant, records: Sequence[Record], free: Sequence, *,
                          for fp, v in zip(fps, vec[:n]))
 
     cache: dict = {}
+    # evaluations kept for the optimizer's repeated points: up to 9, fewer when one
+    # (residuals and Jacobian) is large, so that a long record's cache stays under 64 MB
+    cache_size = max(0, min(8, int(64e6 // (8.0 * m * (n + n_local + 1))) - 1))
 
     def evaluate_loud(vec, jac: bool):
         key = vec.tobytes()
@@ -698,7 +701,7 @@ def fit(plant, records: Sequence[Record], free: Sequence, *,
         if not np.all(np.isfinite(out[0])):
             raise SimulationError(f"fit: non-finite residuals at {describe(vec)}; narrow "
                                   f"the bounds")
-        if len(cache) > 8:
+        if len(cache) > cache_size:
             cache.clear()
         cache[key] = out
         return out
