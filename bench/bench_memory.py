@@ -77,8 +77,9 @@ def run(args: list[str], root: Path) -> tuple[float, float, int]:
         if gnu_time:
             argv = ["/usr/bin/time", "-q", "-f", "%M", "-o", rss.name, *argv]
         t0 = time.perf_counter()
+        # in the checkout: `python -m` puts the working folder first on the path
         proc = subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.PIPE)
+                                stderr=subprocess.PIPE, cwd=root)
         err = proc.stderr.read()
         _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - t0

@@ -41,11 +41,11 @@ CASES = [
 ]
 
 
-def run_once(argv: list[str], env: dict) -> tuple[float, float, int]:
+def run_once(argv: list[str], env: dict, cwd=None) -> tuple[float, float, int]:
     """Wall time, CPU time (user + system) and exit status of one process."""
     t0 = time.perf_counter()
     proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            env=env)
+                            env=env, cwd=cwd)
     _, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
     proc.returncode = os.waitstatus_to_exitcode(status)
@@ -53,12 +53,13 @@ def run_once(argv: list[str], env: dict) -> tuple[float, float, int]:
 
 
 def measure(args: list[str], root: Path, runs: int) -> tuple[float, float, int]:
+    # run in the checkout: `python -m` puts the working folder first on the path
     env = dict(os.environ, PYTHONPATH=str(root))
     argv = [sys.executable, "-m", "turboctl", *args]
-    run_once(argv, env)  # warm-up
+    run_once(argv, env, root)  # warm-up
     walls, cpus, codes = [], [], set()
     for _ in range(runs):
-        wall, cpu, code = run_once(argv, env)
+        wall, cpu, code = run_once(argv, env, root)
         walls.append(wall)
         cpus.append(cpu)
         codes.add(code)

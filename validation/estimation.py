@@ -358,8 +358,8 @@ class _RecordModel:
             w, x_start = wf[:, -1].copy(), X[:, -1].copy()
         r = (y - self.measured) * self.weights
         if jac:
-            J = dy * self.weights[:, None]
-            return r, J[:, :len(self.free)], J[:, len(self.free):]
+            dy *= self.weights[:, None]  # in place: the Jacobian is the largest array
+            return r, dy[:, :len(self.free)], dy[:, len(self.free):]
         return r, None, None
 
 
