@@ -8,12 +8,20 @@ The pint registry is built on first use (:func:`unit_registry`; ``ureg`` is the 
 object): importing pint and parsing its definitions costs about 0.3 s, which a command
 that converts no unit (``turboctl --help``) should not pay. The parsed definitions are
 cached on disk (pint's own cache, in :func:`plants.cache.cache_folder`), which cuts the
-build from about 0.15 s to 0.02 s; ``TURBOCTL_UNIT_CACHE=0`` builds without it.
+build from about 0.15 s to 0.02 s. Beside it, the conversion factors pint has computed
+for multiplicative units (``bar -> Pa``: 1e5) are kept on disk and reused by later
+processes, which then convert the usual units without importing pint at all (a
+conversion is ``value * factor`` in pint too, so the numbers are the same to the bit);
+anything else (offset units such as degC, unknown units, dimension errors) goes through
+pint. ``TURBOCTL_UNIT_CACHE=0`` turns both caches off.
 """
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import functools
+import json
 import math
 import numbers
 import os
@@ -45,6 +53,117 @@ def unit_registry():
     return _registry
 
 
+# --------------------------------------------------------------- conversion factors
+_factors: dict | None = None
+_factors_learned: dict = {}
+
+
+def _factors_file():
+    """The file of the known factors, named after pint's installation (its file and
+    modification time) and turboctl's registry options, so that another pint (or other
+    definitions) never reads them; None when switched off or pint is missing."""
+    if os.environ.get("TURBOCTL_UNIT_CACHE", "1") == "0":
+        return None
+    import hashlib
+    from importlib.util import find_spec
+
+    try:
+        spec = find_spec("pint")
+        origin = spec.origin if spec is not None else None
+        stamp = os.stat(origin).st_mtime_ns if origin else None
+    except (OSError, ValueError):
+        return None
+    if stamp is None:
+        return None
+    from .cache import cache_folder
+
+    key = hashlib.sha256(repr((origin, stamp, sorted(_REGISTRY_OPTIONS.items()),
+                               _DEFINITIONS)).encode()).hexdigest()[:16]
+    return cache_folder() / f"unit-factors-{key}.json"
+
+
+def _known_factors() -> dict:
+    global _factors
+    if _factors is None:
+        _factors = {}
+        path = _factors_file()
+        if path is not None:
+            try:
+                data = json.loads(path.read_text(encoding="utf-8"))
+                _factors = {k: float(v) for k, v in data.items()
+                            if isinstance(k, str) and isinstance(v, float)
+                            and math.isfinite(v) and v != 0.0}
+            except (OSError, ValueError, AttributeError, TypeError):
+                _factors = {}
+    return _factors
+
+
+def _factor(unit: str, target: str) -> float | None:
+    """pint's factor from ``unit`` to ``target`` if a process has computed it before."""
+    return _known_factors().get(f"{unit}\x00{target}")
+
+
+def _learn(unit: str, target: str) -> None:
+    """Remember pint's factor ``unit -> target`` if the conversion is multiplicative
+    (``0 -> 0`` and ``2 -> 2 x factor``): offset units are never kept."""
+    try:
+        reg = unit_registry()
+        a, b = _unit(unit), _unit(target)
+        one, zero, two = (float(reg.Quantity(v, a).to(b).magnitude) for v in (1.0, 0.0, 2.0))
+    except Exception:
+        return
+    if zero == 0.0 and two == 2.0 * one and math.isfinite(one) and one != 0.0:
+        key = f"{unit}\x00{target}"
+        if key not in _known_factors():
+            _known_factors()[key] = one
+            if not _factors_learned:
+                atexit.register(_save_factors)
+            _factors_learned[key] = one
+
+
+def _save_factors() -> None:
+    """Merge the factors learned by this process into the file (written whole under a
+    temporary name, then renamed); any failure leaves the file as it was."""
+    path = _factors_file()
+    if path is None or not _factors_learned:
+        return
+    tmp = None
+    try:
+        try:
+            old = json.loads(path.read_text(encoding="utf-8"))
+            old = old if isinstance(old, dict) else {}
+        except (OSError, ValueError):
+            old = {}
+        old.update(_factors_learned)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".unit-factors-")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(old, fh)
+        os.replace(tmp, path)
+        tmp = None
+    except Exception:
+        pass
+    finally:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+
+
+def _convert(value: float, unit: str, target: str) -> float:
+    """``value`` in ``unit`` converted to ``target`` (pint's numbers, pint only when no
+    process has computed the factor before)."""
+    factor = _factor(unit, target)
+    if factor is not None:
+        return float(value * factor)
+    result = float(unit_registry().Quantity(value, _unit(unit)).to(_unit(target)).magnitude)
+    _learn(unit, target)
+    return result
+
+
+#: turboctl's own definitions, added to pint's
+_DEFINITIONS = ("percent_stroke = 0.01 = pct_stroke",)
+
+
 def _build_registry():
     import pint
 
@@ -57,7 +176,8 @@ def _build_registry():
             registry = None
     if registry is None:
         registry = pint.UnitRegistry(**_REGISTRY_OPTIONS)
-    registry.define("percent_stroke = 0.01 = pct_stroke")
+    for definition in _DEFINITIONS:
+        registry.define(definition)
     return registry
 
 
@@ -225,6 +345,12 @@ def parse_quantity(text: str | float | int, si_unit: str) -> float:
     magnitude, unit = _split_quantity(text)
     if not unit:
         return magnitude
+    factor = _factor(unit, si_unit)
+    if factor is not None:  # a conversion pint made before: same dimension, same factor
+        value = magnitude * factor
+        if not math.isfinite(value):
+            raise ValueError(f"{text.strip()!r} is not a finite number in {si_unit}")
+        return value
     target = _unit(si_unit)
     given = _unit(unit)
     if given.dimensionality != target.dimensionality:
@@ -240,17 +366,18 @@ def parse_quantity(text: str | float | int, si_unit: str) -> float:
         raise ValueError(f"cannot convert {text.strip()!r} to {si_unit} ({exc})") from None
     if not math.isfinite(value):
         raise ValueError(f"{text.strip()!r} is not a finite number in {si_unit}")
+    _learn(unit, si_unit)
     return value
 
 
 def to_si(value: float, unit: str, si_unit: str) -> float:
     """Convert ``value`` given in ``unit`` to ``si_unit``."""
-    return float(unit_registry().Quantity(value, _unit(unit)).to(_unit(si_unit)).magnitude)
+    return _convert(value, unit, si_unit)
 
 
 def from_si(value: float, si_unit: str, unit: str) -> float:
     """Convert an SI ``value`` in ``si_unit`` to the display ``unit``."""
-    return float(unit_registry().Quantity(value, _unit(si_unit)).to(_unit(unit)).magnitude)
+    return _convert(value, si_unit, unit)
 
 
 def format_value(value: float, digits: int = 6) -> str:

@@ -75,13 +75,42 @@ def test_import_plants_and_its_light_modules_load_nothing_heavy():
                          "plants.atmosphere") == []
 
 
-def test_the_unit_registry_is_built_on_first_use():
+def test_the_unit_registry_is_built_on_first_use(tmp_path):
+    env = dict(os.environ, TURBOCTL_CACHE=str(tmp_path))  # no factor known yet
     out = _run("import sys\n"
                "import plants.units as u\n"
                "before = 'pint' in sys.modules\n"
                "v = u.parse_quantity('37 bar', 'Pa')\n"
-               "print(before, 'pint' in sys.modules, v, u.ureg is u.unit_registry())")
+               "print(before, 'pint' in sys.modules, v, u.ureg is u.unit_registry())", env)
     assert out == "False True 3700000.0 True"
+
+
+_CONVERSIONS = ("import sys\n"
+                "import plants.units as u\n"
+                "values = [u.parse_quantity('37.3 bar', 'Pa'), u.to_si(12.7, 'mm', 'm'),\n"
+                "          u.from_si(0.0123456789, 'm', 'mm'), u.from_si(3.3e6, 'Pa', 'bar'),\n"
+                "          u.parse_quantity('1 L/min', 'm**3/s')]\n"
+                "print(repr(values), 'pint' in sys.modules)")
+
+
+def test_known_factors_convert_without_pint_to_the_same_bits(tmp_path):
+    """A second process converts the units a first one converted without importing
+    pint, to exactly the same floats; an offset unit (degC) always goes through pint."""
+    env = dict(os.environ, TURBOCTL_CACHE=str(tmp_path))
+    first = _run(_CONVERSIONS, env)
+    assert first.endswith(" True")
+    second = _run(_CONVERSIONS, env)
+    assert second == first[:-len("True")] + "False"
+    out = _run("import sys\nimport plants.units as u\n"
+               "print(u.from_si(300.0, 'K', 'degC'), 'pint' in sys.modules)", env)
+    out2 = _run("import sys\nimport plants.units as u\n"
+                "print(u.from_si(300.0, 'K', 'degC'), 'pint' in sys.modules)", env)
+    assert out == out2 == "26.850000000000023 True"
+    # a dimension error is pint's message, whatever is known
+    err = _run("import plants.units as u\n"
+               "try:\n    u.parse_quantity('3 bar', 'm')\n"
+               "except ValueError as exc:\n    print(exc)", env)
+    assert "has dimension" in err
 
 
 def test_lazy_package_names_resolve_to_the_same_objects():
