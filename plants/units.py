@@ -3,22 +3,39 @@
 Inside turboctl every number is SI (Pa, m, m^3/s, kg/s, rad, rad/s, K, N, A). Parameter
 files, the command line and the report accept and show engineering units; this module is
 the only place that converts between the two.
+
+The pint registry is built on first use (:func:`unit_registry`; ``ureg`` is the same
+object): importing pint and parsing its definitions costs about 0.3 s, which a command
+that converts no unit (``turboctl --help``) should not pay. The parsed definitions are
+cached on disk (pint's own cache, in :func:`plants.cache.cache_folder`), which cuts the
+build from about 0.15 s to 0.02 s. Beside it, the conversion factors pint has computed
+for multiplicative units (``bar -> Pa``: 1e5) are kept on disk and reused by later
+processes, which then convert the usual units without importing pint at all (a
+conversion is ``value * factor`` in pint too, so the numbers are the same to the bit);
+anything else (offset units such as degC, unknown units, dimension errors) goes through
+pint. ``TURBOCTL_UNIT_CACHE=0`` turns both caches off.
 """
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import functools
+import json
 import math
 import numbers
+import os
 import re
-
-import pint
+import shutil
+import tempfile
+import threading
 
 from .limits import MAX_GRID_POINTS, MAX_LIST_TEXT, MAX_UNIT_EXPONENT, MAX_VALUE_TEXT
 
-__all__ = ["ureg", "DISPLAY_UNITS", "display_unit", "to_si", "from_si", "parse_quantity",
-           "parse_typed_value", "parse_value_list", "parse_count", "check_unit_text",
-           "format_value"]
+__all__ = ["ureg",  # noqa: F822 (built on first use, by __getattr__)
+           "unit_registry", "DISPLAY_UNITS", "display_unit", "to_si", "from_si",
+           "parse_quantity", "parse_typed_value", "parse_value_list", "parse_count",
+           "check_unit_text", "format_value"]
 
 #: The display-unit policy: the unit a signal is shown in (tables, CSV headers, plots,
 #: the unit hint of a bare number) when its declaration names none, by its SI unit.
@@ -36,15 +53,190 @@ def display_unit(si_unit: str, declared: str | None = None) -> str:
     return declared or DISPLAY_UNITS.get(si_unit, si_unit)
 
 
-ureg = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
-ureg.define("percent_stroke = 0.01 = pct_stroke")
+#: the options of turboctl's registry (also part of what pint's cache is keyed on)
+_REGISTRY_OPTIONS = {"autoconvert_offset_to_baseunit": True}
+_registry = None
+_registry_lock = threading.Lock()
+
+
+def unit_registry():
+    """The one pint ``UnitRegistry`` of turboctl, built on the first call (thread-safe);
+    the module attribute ``ureg`` is the same object."""
+    global _registry
+    if _registry is None:
+        with _registry_lock:
+            if _registry is None:
+                _registry = _build_registry()
+    return _registry
+
+
+# --------------------------------------------------------------- conversion factors
+_factors: dict | None = None
+_factors_learned: dict = {}
+
+
+def _factors_file():
+    """The file of the known factors, named after pint's installation (its file and
+    modification time) and turboctl's registry options, so that another pint (or other
+    definitions) never reads them; None when switched off or pint is missing."""
+    if os.environ.get("TURBOCTL_UNIT_CACHE", "1") == "0":
+        return None
+    import hashlib
+    from importlib.util import find_spec
+
+    try:
+        spec = find_spec("pint")
+        origin = spec.origin if spec is not None else None
+        stamp = os.stat(origin).st_mtime_ns if origin else None
+    except (OSError, ValueError):
+        return None
+    if stamp is None:
+        return None
+    from .cache import cache_folder
+
+    key = hashlib.sha256(repr((origin, stamp, sorted(_REGISTRY_OPTIONS.items()),
+                               _DEFINITIONS)).encode()).hexdigest()[:16]
+    return cache_folder() / f"unit-factors-{key}.json"
+
+
+def _known_factors() -> dict:
+    global _factors
+    if _factors is None:
+        _factors = {}
+        path = _factors_file()
+        if path is not None:
+            try:
+                data = json.loads(path.read_text(encoding="utf-8"))
+                _factors = {k: float(v) for k, v in data.items()
+                            if isinstance(k, str) and isinstance(v, float)
+                            and math.isfinite(v) and v != 0.0}
+            except (OSError, ValueError, AttributeError, TypeError):
+                _factors = {}
+    return _factors
+
+
+def _factor(unit: str, target: str) -> float | None:
+    """pint's factor from ``unit`` to ``target`` if a process has computed it before."""
+    return _known_factors().get(f"{unit}\x00{target}")
+
+
+def _learn(unit: str, target: str) -> None:
+    """Remember pint's factor ``unit -> target`` if the conversion is multiplicative
+    (``0 -> 0`` and ``2 -> 2 x factor``): offset units are never kept."""
+    try:
+        reg = unit_registry()
+        a, b = _unit(unit), _unit(target)
+        one, zero, two = (float(reg.Quantity(v, a).to(b).magnitude) for v in (1.0, 0.0, 2.0))
+    except Exception:
+        return
+    if zero == 0.0 and two == 2.0 * one and math.isfinite(one) and one != 0.0:
+        key = f"{unit}\x00{target}"
+        if key not in _known_factors():
+            _known_factors()[key] = one
+            if not _factors_learned:
+                atexit.register(_save_factors)
+            _factors_learned[key] = one
+
+
+def _save_factors() -> None:
+    """Merge the factors learned by this process into the file (written whole under a
+    temporary name, then renamed); any failure leaves the file as it was."""
+    path = _factors_file()
+    if path is None or not _factors_learned:
+        return
+    tmp = None
+    try:
+        try:
+            old = json.loads(path.read_text(encoding="utf-8"))
+            old = old if isinstance(old, dict) else {}
+        except (OSError, ValueError):
+            old = {}
+        old.update(_factors_learned)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".unit-factors-")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(old, fh)
+        os.replace(tmp, path)
+        tmp = None
+    except Exception:
+        pass
+    finally:
+        if tmp is not None:
+            with contextlib.suppress(OSError):
+                os.unlink(tmp)
+
+
+def _convert(value: float, unit: str, target: str) -> float:
+    """``value`` in ``unit`` converted to ``target`` (pint's numbers, pint only when no
+    process has computed the factor before)."""
+    factor = _factor(unit, target)
+    if factor is not None:
+        return float(value * factor)
+    result = float(unit_registry().Quantity(value, _unit(unit)).to(_unit(target)).magnitude)
+    _learn(unit, target)
+    return result
+
+
+#: turboctl's own definitions, added to pint's
+_DEFINITIONS = ("percent_stroke = 0.01 = pct_stroke",)
+
+
+def _build_registry():
+    import pint
+
+    folder = _definitions_cache(pint)
+    registry = None
+    if folder is not None:
+        try:
+            registry = pint.UnitRegistry(cache_folder=folder, **_REGISTRY_OPTIONS)
+        except Exception:  # an unreadable cache: build from the definitions, as without
+            registry = None
+    if registry is None:
+        registry = pint.UnitRegistry(**_REGISTRY_OPTIONS)
+    for definition in _DEFINITIONS:
+        registry.define(definition)
+    return registry
+
+
+def _definitions_cache(pint):
+    """The folder of pint's parsed definitions, filled whole before anyone reads it:
+    pint writes its cache files in place, so a second process could read a half-written
+    one; here the folder is filled under a temporary name and renamed into place once.
+    ``None`` (build without a cache) when switched off or the folder cannot be written."""
+    if os.environ.get("TURBOCTL_UNIT_CACHE", "1") == "0":
+        return None
+    from .cache import cache_folder
+
+    folder = cache_folder() / f"pint-{pint.__version__}"
+    if folder.is_dir():
+        return folder
+    tmp = None
+    try:
+        folder.parent.mkdir(parents=True, exist_ok=True)
+        tmp = tempfile.mkdtemp(dir=folder.parent, prefix=".pint-")
+        pint.UnitRegistry(cache_folder=tmp, **_REGISTRY_OPTIONS)
+        os.replace(tmp, folder)
+        tmp = None
+    except Exception:  # no writable cache, or another process renamed its copy first
+        pass
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return folder if folder.is_dir() else None
+
+
+def __getattr__(name):
+    # ``plants.units.ureg``: the registry, built on first use
+    if name == "ureg":
+        return unit_registry()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 @functools.lru_cache(maxsize=512)
 def _unit(unit: str):
     check_unit_text(unit)
     try:
-        return ureg.Unit(unit)
+        return unit_registry().Unit(unit)
     except Exception as exc:  # pint raises several types for a bad unit string
         raise ValueError(f"unknown unit {unit!r}") from exc
 
@@ -170,6 +362,12 @@ def parse_quantity(text: str | float | int, si_unit: str) -> float:
     magnitude, unit = _split_quantity(text)
     if not unit:
         return magnitude
+    factor = _factor(unit, si_unit)
+    if factor is not None:  # a conversion pint made before: same dimension, same factor
+        value = magnitude * factor
+        if not math.isfinite(value):
+            raise ValueError(f"{text.strip()!r} is not a finite number in {si_unit}")
+        return value
     target = _unit(si_unit)
     given = _unit(unit)
     if given.dimensionality != target.dimensionality:
@@ -178,24 +376,25 @@ def parse_quantity(text: str | float | int, si_unit: str) -> float:
             f"expected that of {si_unit} ({target.dimensionality})"
         )
     try:
-        value = float(ureg.Quantity(magnitude, given).to(target).magnitude)
+        value = float(unit_registry().Quantity(magnitude, given).to(target).magnitude)
     except (OverflowError, ZeroDivisionError):
         value = math.inf
     except Exception as exc:  # pint: offset units in a product (degC/s) and the like
         raise ValueError(f"cannot convert {text.strip()!r} to {si_unit} ({exc})") from None
     if not math.isfinite(value):
         raise ValueError(f"{text.strip()!r} is not a finite number in {si_unit}")
+    _learn(unit, si_unit)
     return value
 
 
 def to_si(value: float, unit: str, si_unit: str) -> float:
     """Convert ``value`` given in ``unit`` to ``si_unit``."""
-    return float(ureg.Quantity(value, _unit(unit)).to(_unit(si_unit)).magnitude)
+    return _convert(value, unit, si_unit)
 
 
 def from_si(value: float, si_unit: str, unit: str) -> float:
     """Convert an SI ``value`` in ``si_unit`` to the display ``unit``."""
-    return float(ureg.Quantity(value, _unit(si_unit)).to(_unit(unit)).magnitude)
+    return _convert(value, si_unit, unit)
 
 
 def format_value(value: float, digits: int = 6) -> str:
