@@ -22,11 +22,17 @@ import tempfile
 from pathlib import Path
 
 import casadi as ca
+import numpy as np
 
-__all__ = ["compiled", "cache_folder", "COMPILE_FLAGS"]
+__all__ = ["compiled", "compiled_with_jacobian", "compiler_available", "evaluate", "cache_folder",
+           "COMPILE_FLAGS", "JACOBIAN_FLAGS"]
 
 #: compiler flags of the cached libraries (part of the cache key)
 COMPILE_FLAGS = ("-O2", "-shared", "-fPIC")
+#: optimization of a Jacobian's translation unit: ten times the code of its function and
+#: called a few times per run (CVODES refactors rarely), so compile time matters more
+#: than speed there (-O0: 4-5 s for the engine's, against 30 s at -O1)
+JACOBIAN_FLAGS = ("-O0",)
 
 
 def cache_folder() -> Path:
@@ -42,6 +48,80 @@ def _compiler() -> str | None:
     if os.environ.get("TURBOCTL_COMPILE", "1") == "0":
         return None
     return shutil.which("gcc") or shutil.which("cc")
+
+
+def compiler_available() -> bool:
+    """A C compiler is found and compiling is not turned off (``TURBOCTL_COMPILE=0``)."""
+    return _compiler() is not None
+
+
+def _source(function: ca.Function) -> bytes:
+    """The C code of ``function`` (generated into a temporary folder)."""
+    name = function.name()
+    with tempfile.TemporaryDirectory(prefix="turboctl-cg-") as tmp:
+        # the generator writes into a folder it is given (no change of working folder)
+        gen = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        gen.add(function)
+        gen.generate(tmp + os.sep)
+        return Path(tmp, f"{name}.c").read_bytes()
+
+
+def _build(cc: str, library: Path, units: list[tuple[str, bytes, tuple[str, ...]]]) -> bool:
+    """Compile ``units`` (file name, C source, optimization flags) into ``library``,
+    written under a temporary name and renamed into place. False if compiling fails."""
+    folder = library.parent
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as build:
+            objects = []
+            for file_name, source, flags in units:
+                c_file = Path(build, file_name)
+                c_file.write_bytes(source)
+                obj = c_file.with_suffix(".o")
+                subprocess.run([cc, *flags, "-fPIC", "-c", "-o", str(obj), str(c_file)],
+                               check=True, capture_output=True, timeout=900)
+                objects.append(str(obj))
+            out = Path(build, library.name)
+            subprocess.run([cc, "-shared", "-o", str(out), *objects, "-lm"], check=True,
+                           capture_output=True, timeout=300)
+            os.replace(out, library)  # atomic: a reader sees no file or the whole one
+    except (OSError, subprocess.SubprocessError):
+        return False
+    return True
+
+
+def compiled_with_jacobian(function: ca.Function) -> ca.Function:
+    """``function`` compiled to C together with its Jacobian (``function.jacobian()``,
+    found by ``casadi.external`` under the name ``jac_<name>``), loaded from the disk
+    cache; ``function`` itself when no compiler is available or compiling fails.
+
+    For the right-hand sides handed to CVODES: its Newton iterations ask the compiled
+    Jacobian, its steps the compiled function. The Jacobian is compiled with
+    :data:`JACOBIAN_FLAGS` in its own translation unit.
+
+    Parameters
+    ----------
+    function : casadi.Function
+        An SX or MX function CasADi can generate code for.
+
+    Returns
+    -------
+    casadi.Function
+        Same name, inputs and outputs, with the same derivatives.
+    """
+    cc = _compiler()
+    if cc is None:
+        return function
+    name = function.name()
+    main, jac = _source(function), _source(function.jacobian())
+    key = hashlib.sha256(main + jac + ca.__version__.encode()
+                         + " ".join(COMPILE_FLAGS + JACOBIAN_FLAGS).encode()).hexdigest()[:20]
+    library = cache_folder() / f"{name}-jac-{key}.so"
+    if not library.exists() and not _build(
+            cc, library, [(f"{name}.c", main, COMPILE_FLAGS[:1]),
+                          (f"jac_{name}.c", jac, JACOBIAN_FLAGS)]):
+        return function
+    return ca.external(name, str(library))
 
 
 def compiled(function: ca.Function) -> ca.Function:
@@ -86,3 +166,57 @@ def compiled(function: ca.Function) -> ca.Function:
         except (OSError, subprocess.SubprocessError):
             return function
     return ca.external(name, str(library))
+
+
+def evaluate(function: ca.Function, args) -> tuple[list[np.ndarray], dict]:
+    """``function(*args)`` on numpy arrays through a ``casadi.FunctionBuffer``: no
+    conversion to and from ``DM`` (which costs more than a compiled integration of
+    thousands of output points).
+
+    Parameters
+    ----------
+    function : casadi.Function
+        With dense inputs and outputs.
+    args : sequence
+        One array per input (in order; None: zeros), each with the input's number of
+        elements (a matrix input is read column by column, as CasADi stores it).
+
+    Returns
+    -------
+    outputs : list of ndarray
+        One per output, shaped as the output (rows, columns).
+    stats : dict
+        The evaluation's statistics (``function.stats()`` of this call).
+
+    Raises
+    ------
+    RuntimeError
+        The evaluation failed: the function is called once more the ordinary way, which
+        raises CasADi's own message (an integrator's reason).
+    """
+    args = list(args) + [None] * (function.n_in() - len(args))
+    buffer, run = function.buffer()
+    keep = []
+    for i, a in enumerate(args):
+        if a is None:
+            continue
+        arr = np.ascontiguousarray(np.asarray(a, dtype=float).ravel(order="F"))
+        if arr.size != function.nnz_in(i):
+            raise ValueError(f"evaluate: input {function.name_in(i)!r} of "
+                             f"{function.name()!r} needs {function.nnz_in(i)} values, got "
+                             f"{arr.size}")
+        keep.append(arr)
+        buffer.set_arg(i, memoryview(arr))
+    outs = []
+    for i in range(function.n_out()):
+        rows, cols = function.size_out(i)
+        res = np.empty((cols, rows))  # column-major (rows, cols) seen through .T
+        buffer.set_res(i, memoryview(res))
+        outs.append(res)
+    run()
+    if buffer.ret() != 0:
+        function(*[ca.DM.zeros(function.sparsity_in(i)) if a is None else
+                   ca.DM(np.asarray(a, dtype=float).reshape(function.size_in(i), order="F"))
+                   for i, a in enumerate(args)])
+        raise RuntimeError(f"{function.name()}: evaluation failed")
+    return [res.T for res in outs], buffer.stats()

@@ -21,8 +21,9 @@ from collections.abc import Sequence
 import casadi as ca
 import numpy as np
 
-__all__ = ["scaled_ode", "scaled_integrator", "rosenbrock_integrator", "interval_integrator",
-           "RODAS3", "CVODES", "RODAS3_METHOD", "INTERVAL_METHODS", "DEFAULT_MAX_STEPS"]
+__all__ = ["scaled_ode", "scaled_integrator", "function_integrator", "cvodes_options",
+           "rosenbrock_integrator", "interval_integrator", "RODAS3", "CVODES",
+           "RODAS3_METHOD", "INTERVAL_METHODS", "DEFAULT_MAX_STEPS"]
 
 #: CVODES steps per call unless the caller bounds the work otherwise.
 DEFAULT_MAX_STEPS = 100000
@@ -100,9 +101,27 @@ def scaled_integrator(name: str, x: ca.SX, ode: ca.SX, *, scale=None, p: ca.SX |
     if t is not None:
         dae["t"] = t
     tf = float(grid) if np.ndim(grid) == 0 else [float(v) for v in grid]
-    opts = {"abstol": float(atol), "reltol": float(rtol), "max_num_steps": int(max_steps),
+    return ca.integrator(name, "cvodes", dae, float(t0), tf,
+                         cvodes_options(rtol, atol, max_steps))
+
+
+def cvodes_options(rtol: float, atol: float, max_steps: int) -> dict:
+    """The CVODES options of every integrator built here (tolerances, the step budget
+    per output interval, CVODES's own warnings silenced)."""
+    return {"abstol": float(atol), "reltol": float(rtol), "max_num_steps": int(max_steps),
             "show_eval_warnings": False, "disable_internal_warnings": True}
-    return ca.integrator(name, "cvodes", dae, float(t0), tf, opts)
+
+
+def function_integrator(name: str, dae: ca.Function, *, grid: float | Sequence[float] = 1.0,
+                        t0: float = 0.0, rtol: float = 1e-6, atol: float = 1e-8,
+                        max_steps: int = DEFAULT_MAX_STEPS) -> ca.Function:
+    """A CVODES integrator of a DAE given as a function (inputs ``casadi.dyn_in()``:
+    t, x, z, p, u; outputs ``casadi.dyn_out()``: ode, alg, quad, zero), e.g. one calling
+    a compiled right-hand side (:func:`plants.compiled.compiled_with_jacobian`); states
+    already scaled. Options as :func:`scaled_integrator`."""
+    tf = float(grid) if np.ndim(grid) == 0 else [float(v) for v in grid]
+    return ca.integrator(name, "cvodes", dae, float(t0), tf,
+                         cvodes_options(rtol, atol, max_steps))
 
 
 # ------------------------------------------------------------------ fixed-step Rosenbrock

@@ -38,14 +38,16 @@ from __future__ import annotations
 
 import math
 import numbers
+import sys
 from collections.abc import Mapping
 
 import casadi as ca
 import control
 import numpy as np
 
+from .compiled import compiled, compiled_with_jacobian, compiler_available, evaluate
 from .errors import SignalError, SimulationError
-from .integration import scaled_integrator, scaled_ode
+from .integration import function_integrator, scaled_integrator, scaled_ode
 from .suggest import did_you_mean
 
 __all__ = ["simulate", "input_trajectory", "check_domain", "EDGE_FRACTION"]
@@ -62,6 +64,10 @@ _INTERVAL_FRACTION = 20
 #: bisection halvings that locate a domain crossing inside an interval (to 1e-9 of it)
 _LOCATE_HALVINGS = 30
 _CACHE_SIZE = 16
+#: graphs of fewer operations than this run interpreted: compiling them (a fraction of a
+#: second of gcc) would cost more than it saves (the test plants, small blocks)
+COMPILE_MIN_OPERATIONS = 200
+_NOTE = {"shown": False}
 
 
 # --------------------------------------------------------------------------- inputs
@@ -236,24 +242,86 @@ def _odes(plant):
     return cache["ode"]
 
 
+def _fast(plant) -> dict | None:
+    """The compiled fast path of :func:`simulate` (built once per plant; the libraries are
+    cached on disk by :mod:`plants.compiled`): ``rhs(z, u, p, dt) = dt dz/dt`` with its
+    Jacobian, handed to CVODES, and the outputs ``h``. None where the plant runs
+    interpreted: no C compiler (a one-line note, once per process), ``TURBOCTL_COMPILE=0``
+    or a graph too small to gain (:data:`COMPILE_MIN_OPERATIONS`). Same numbers either
+    way (the same graph; tested)."""
+    cache = plant.__dict__.setdefault("_simulation", {})
+    if "fast" in cache:
+        return cache["fast"]
+    cache["fast"] = None
+    z, dt, ode, ode_scaled = _odes(plant)
+    # common subexpressions merged (the same operations, shared): less code to compile
+    rhs = ca.Function("plant_rhs", [z, plant.u, plant.p, dt], [ca.cse(ode_scaled)],
+                      ["z", "u", "p", "dt"], ["dz"])
+    if rhs.n_instructions() + plant.h_function.n_instructions() < COMPILE_MIN_OPERATIONS:
+        return None
+    if not compiler_available():
+        import os
+
+        if os.environ.get("TURBOCTL_COMPILE", "1") != "0" and not _NOTE["shown"]:
+            _NOTE["shown"] = True
+            print("note: no C compiler found (gcc/cc): simulating with the interpreted "
+                  "CasADi graph (same numbers, slower)", file=sys.stderr)
+        return None
+    fast_rhs = compiled_with_jacobian(rhs)
+    h = plant.h_function
+    fast_h = compiled(ca.Function("plant_outputs", [plant.x, plant.u, plant.p],
+                                  [ca.cse(plant.h)], h.name_in(), h.name_out()))
+    if fast_rhs is rhs:  # compiling failed: interpreted, as without a compiler
+        return None
+    cache["fast"] = {"rhs": fast_rhs, "h": fast_h}
+    return cache["fast"]
+
+
+def _oracle(plant, rhs: ca.Function, with_u: bool, scaled: bool) -> ca.Function:
+    """The DAE of :func:`_integrator` (same parameters and controls as the SX one) calling
+    the compiled right-hand side."""
+    nx, nu, npar = plant.nstates, plant.ninputs, plant.p.numel()
+    t, x, alg = ca.MX.sym("t"), ca.MX.sym("x", nx), ca.MX.sym("z", 0)
+    extra = 1 if scaled else 0
+    if with_u:
+        p, u = ca.MX.sym("p", npar + extra), ca.MX.sym("u", nu)
+        uu, pp = u, p[:npar]
+    else:
+        p, u = ca.MX.sym("p", nu + npar + extra), ca.MX.sym("u", 0)
+        uu, pp = p[:nu], p[nu:nu + npar]
+    dt = p[p.numel() - 1] if scaled else ca.MX(1.0)
+    none = ca.MX(0, 1)
+    return ca.Function(f"{plant.name}_dae", [t, x, alg, p, u],
+                       [rhs(x, uu, pp, dt), none, none, none], ca.dyn_in(), ca.dyn_out())
+
+
 def _integrator(plant, grid: np.ndarray, rtol: float, atol: float, interval_steps: int,
                 with_u: bool, scaled: bool = False):
     """A CVODES integrator from 0 over ``grid`` (relative times [s]; with ``scaled``, in
     units of the last parameter ``dt``), cached on the plant: the plant is autonomous, so
     one integrator serves every chunk of the same relative grid. With ``with_u`` the inputs
     are piecewise-constant controls (one value per interval); otherwise they enter as
-    parameters and CVODES steps freely across the grid and interpolates there."""
+    parameters and CVODES steps freely across the grid and interpolates there. The
+    right-hand side is the compiled one where there is one (:func:`_fast`)."""
     key = (grid.tobytes(), rtol, atol, interval_steps, with_u, scaled)
     cache = plant.__dict__.setdefault("_integrators", {})
     if key in cache:
         return cache[key]
-    z, dt, ode, ode_scaled = _odes(plant)
-    pars = ca.vertcat(plant.p, dt) if scaled else plant.p
-    rhs = ode_scaled if scaled else ode
-    integ = scaled_integrator(f"{plant.name}_sim", z, rhs,
-                              p=pars if with_u else ca.vertcat(plant.u, pars),
-                              u=plant.u if with_u else None, grid=[float(v) for v in grid],
-                              rtol=rtol, atol=atol, max_steps=interval_steps)
+    fast = _fast(plant)
+    if fast is not None:
+        integ = function_integrator(f"{plant.name}_sim",
+                                    _oracle(plant, fast["rhs"], with_u, scaled),
+                                    grid=[float(v) for v in grid], rtol=rtol, atol=atol,
+                                    max_steps=interval_steps)
+    else:
+        z, dt, ode, ode_scaled = _odes(plant)
+        pars = ca.vertcat(plant.p, dt) if scaled else plant.p
+        rhs = ode_scaled if scaled else ode
+        integ = scaled_integrator(f"{plant.name}_sim", z, rhs,
+                                  p=pars if with_u else ca.vertcat(plant.u, pars),
+                                  u=plant.u if with_u else None,
+                                  grid=[float(v) for v in grid], rtol=rtol, atol=atol,
+                                  max_steps=interval_steps)
     if len(cache) >= _CACHE_SIZE:
         cache.pop(next(iter(cache)))
     cache[key] = integ
@@ -263,11 +331,13 @@ def _integrator(plant, grid: np.ndarray, rtol: float, atol: float, interval_step
 def _advance(integ, z0, p, u=None):
     """One integrator call (the only one: tests count them). Returns the states at the
     grid (nstates x points) and the CVODES steps taken; raises RuntimeError on failure."""
-    args = {"x0": z0, "p": p}
+    names = integ.name_in()
+    args = [None] * len(names)
+    args[names.index("x0")], args[names.index("p")] = z0, p
     if u is not None:
-        args["u"] = u
-    res = integ(**args)
-    return np.asarray(res["xf"]), int(integ.stats().get("nsteps", 0))
+        args[names.index("u")] = u
+    outs, stats = evaluate(integ, args)
+    return outs[integ.index_out("xf")], int(stats.get("nsteps", 0))
 
 
 def _steps_of_failed(integ) -> int:
@@ -281,7 +351,9 @@ def _output_map(plant, n: int):
     """``h`` mapped over ``n`` samples, the parameters passed once (not repeated)."""
     cache = plant.__dict__.setdefault("_output_maps", {})
     if n not in cache:
-        cache[n] = plant.h_function.map("h_map", "serial", n, [2], [])
+        fast = _fast(plant)
+        h = plant.h_function if fast is None else fast["h"]
+        cache[n] = h.map("h_map", "serial", n, [2], [])
     return cache[n]
 
 
@@ -316,7 +388,7 @@ class _Domain:
         if self._fn is not None:
             if m not in self._maps:
                 self._maps[m] = self._fn.map("domain_map", "serial", m, [2], [])
-            y = np.asarray(self._maps[m](x, u, p)).reshape(len(self.out_rows), m)
+            y = evaluate(self._maps[m], [x, u, p])[0][0].reshape(len(self.out_rows), m)
         for r, (is_state, i) in enumerate(self.rows):
             v[r] = x[i] if is_state else y[i]
         return v
@@ -430,7 +502,7 @@ def simulate(plant, t, inputs=None, x0=None, *, rtol=1e-6, atol=1e-8, max_steps=
             run.careful(a, b, edges)
 
     x = run.z * scale[:, None]
-    y = np.asarray(_output_map(plant, n)(x, u_samples, p))
+    y = evaluate(_output_map(plant, n), [x, u_samples, p])[0][0]
     run.check_outputs(y)  # the last fast segment's domain, from the outputs at hand
     if not np.all(np.isfinite(y)):
         k = int(np.flatnonzero(~np.all(np.isfinite(y), axis=0))[0])
