@@ -57,3 +57,60 @@ def control_response_capped(plant_name, t, inputs, x0, method, rtol, atol, cap_s
         proc.terminate()
     proc.join()
     return result
+
+
+# ------------------------------------------------------------ simulation benchmarks
+def first_call(script: str, points: int, cache: str, extra=()) -> float:
+    """Seconds of the first ``plant.simulate`` in a new process whose compile cache is
+    ``cache`` (an empty folder: cold, gcc included; a filled one: warm, the libraries
+    loaded). ``script`` is a bench that answers ``--first-call POINTS`` with them."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, TURBOCTL_CACHE=str(cache))
+    out = subprocess.run([sys.executable, script, "--first-call", str(points), *extra],
+                         env=env,
+                         capture_output=True, text=True, check=True)
+    return float(out.stdout.split()[-1])
+
+
+def first_call_main(scenario, argv) -> bool:
+    """The ``--first-call POINTS`` child of :func:`first_call`: time one simulate of
+    ``scenario(points)`` and print the seconds. False when not asked to."""
+    if len(argv) < 3 or argv[1] != "--first-call":
+        return False
+    plant, t, inputs, x0, tol = scenario(int(argv[2]))
+    t0 = time.perf_counter()
+    plant.simulate(t, inputs=inputs, x0=x0, **tol)
+    print(f"{time.perf_counter() - t0:.6f}")
+    return True
+
+
+def simulation_bench(script: str, label: str, scenario, compare, points=(501, 6001),
+                     extra=()):
+    """Time ``plant.simulate`` of ``scenario(points)`` against python-control's LSODA on
+    ``plant.nlsys()`` (same tolerances) on each output grid: cold (new process, empty
+    compile cache), warm (new process, filled cache) and repeated (best of 3 in one
+    process; ``extra``: more arguments of the child). ``compare(plant, ours, lsoda)``
+    prints the agreement. Returns rows
+    ``(points, lsoda_s, cold_s, warm_s, repeat_s)``."""
+    import tempfile
+
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="turboctl-bench-cache-") as cache:
+        for n in points:
+            plant, t, inputs, x0, tol = scenario(n)
+            cold = first_call(script, n, cache, extra)
+            warm = first_call(script, n, cache, extra)
+            rep, ours = best_of(lambda a=(plant, t, inputs, x0, tol): a[0].simulate(
+                a[1], inputs=a[2], x0=a[3], **a[4]))
+            lsoda_s, lsoda = best_of(lambda a=(plant, t, inputs, x0, tol): control_response(
+                *a[:4], "LSODA", a[4]["rtol"], a[4]["atol"]), repeat=1)
+            print(f"{label}, {n} output points: LSODA {lsoda_s * 1e3:8.1f} ms | "
+                  f"plant.simulate cold {cold * 1e3:8.1f} ms ({lsoda_s / cold:6.1f}x), "
+                  f"warm {warm * 1e3:7.1f} ms ({lsoda_s / warm:6.1f}x), "
+                  f"repeated {rep * 1e3:7.2f} ms ({lsoda_s / rep:6.1f}x)")
+            compare(plant, ours, lsoda)
+            rows.append((n, lsoda_s, cold, warm, rep))
+    return rows

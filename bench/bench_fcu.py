@@ -1,9 +1,11 @@
 """Benchmark: 50 ms solenoid current step (0 -> 0.4 A, seed Fig 10) of the FCU.
 
-``plant.simulate`` (CVODES, exact Jacobian, scaled states) against python-control's
-``input_output_response`` on ``plant.nlsys()`` with LSODA, same tolerances (``rtol``, and
-``atol`` scaled per state as ``plant.simulate`` scales it). Prints the time ratio and
-the final metered-flow difference. Target: >= 20x faster, final flow within 0.1 %.
+``plant.simulate`` (CVODES on the compiled right-hand side and Jacobian, scaled states)
+against python-control's ``input_output_response`` on ``plant.nlsys()`` with LSODA,
+same tolerances (``rtol``, and ``atol`` scaled per state as ``plant.simulate`` scales
+it), on 501 and 6,001 output points, cold / warm / repeated (``_common.simulation_bench``).
+Prints the ratios and the metered-flow difference. Target: >= 100x faster warm, final
+flow within 0.1 %.
 
 Run: ``python bench/bench_fcu.py``
 """
@@ -16,12 +18,12 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from _common import best_of, control_response  # noqa: E402
+from _common import first_call_main, simulation_bench  # noqa: E402
 
 import plants  # noqa: E402
 from linearize import trim  # noqa: E402
 
-RTOL, ATOL = 1e-6, 1e-8
+TOL = {"rtol": 1e-6, "atol": 1e-8}
 
 
 def zero_current_state(plant) -> np.ndarray:
@@ -33,25 +35,25 @@ def zero_current_state(plant) -> np.ndarray:
     return op.states
 
 
-def main() -> int:
+def scenario(points: int):
     plant = plants.load("fcu")
-    t = np.linspace(0.0, 0.05, 501)
-    inputs = {"current": 0.4}
-    x0 = zero_current_state(plant)
-    k = plant.output_index("metered_flow")
+    return plant, np.linspace(0.0, 0.05, points), {"current": 0.4}, \
+        zero_current_state(plant), TOL
 
-    ours_s, ours = best_of(lambda: plant.simulate(t, inputs=inputs, x0=x0, rtol=RTOL,
-                                                  atol=ATOL))
-    lsoda_s, lsoda = best_of(lambda: control_response(plant, t, inputs, x0, "LSODA", RTOL,
-                                                      ATOL), repeat=1)
+
+def compare(plant, ours, lsoda):
+    k = plant.output_index("metered_flow")
     q_ours, q_lsoda = ours.outputs[k, -1], lsoda.outputs[k, -1]
     worst = np.max(np.abs(ours.outputs[k] - lsoda.outputs[k])) / q_ours
-    print(f"fcu 50 ms step 0 -> 0.4 A: final metered flow ours {q_ours * 6e4:.5f} L/min, "
-          f"LSODA {q_lsoda * 6e4:.5f} L/min, relative difference {abs(q_ours / q_lsoda - 1):.2e}"
-          f" (largest along the trace {worst:.2e} of final)")
-    print(f"plant.simulate (CVODES)          {ours_s * 1e3:9.1f} ms")
-    print(f"input_output_response LSODA      {lsoda_s * 1e3:9.1f} ms   "
-          f"ratio {lsoda_s / ours_s:7.1f}x")
+    print(f"    final metered flow ours {q_ours * 6e4:.5f} L/min, LSODA {q_lsoda * 6e4:.5f} "
+          f"L/min, relative difference {abs(q_ours / q_lsoda - 1):.2e} (largest along the "
+          f"trace {worst:.2e} of final)")
+
+
+def main() -> int:
+    if first_call_main(scenario, sys.argv):
+        return 0
+    simulation_bench(__file__, "fcu 50 ms step 0 -> 0.4 A", scenario, compare)
     return 0
 
 

@@ -24,8 +24,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-__all__ = ["compiled", "compiled_with_jacobian", "compiler_available", "evaluate", "cache_folder",
-           "COMPILE_FLAGS", "JACOBIAN_FLAGS"]
+__all__ = ["compiled", "compiled_graph", "compiled_with_jacobian", "compiler_available",
+           "evaluate", "cache_folder", "COMPILE_FLAGS", "JACOBIAN_FLAGS"]
 
 #: compiler flags of the cached libraries (part of the cache key)
 COMPILE_FLAGS = ("-O2", "-shared", "-fPIC")
@@ -90,19 +90,37 @@ def _build(cc: str, library: Path, units: list[tuple[str, bytes, tuple[str, ...]
     return True
 
 
-def compiled_with_jacobian(function: ca.Function) -> ca.Function:
-    """``function`` compiled to C together with its Jacobian (``function.jacobian()``,
-    found by ``casadi.external`` under the name ``jac_<name>``), loaded from the disk
-    cache; ``function`` itself when no compiler is available or compiling fails.
+def _simplified(function: ca.Function) -> ca.Function:
+    """An SX ``function`` with its common subexpressions merged (``casadi.cse``: the same
+    operations, shared, so the same numbers from less code); others unchanged."""
+    if not function.is_a("SXFunction"):
+        return function
+    ins = [function.sx_in(i) for i in range(function.n_in())]
+    outs = [ca.cse(e) for e in function.call(ins)]
+    return ca.Function(function.name(), ins, outs, function.name_in(), function.name_out())
 
-    For the right-hand sides handed to CVODES: its Newton iterations ask the compiled
-    Jacobian, its steps the compiled function. The Jacobian is compiled with
-    :data:`JACOBIAN_FLAGS` in its own translation unit.
+
+def compiled_graph(function: ca.Function, *, jacobian: bool = False,
+                   flags: tuple[str, ...] = ("-O1",)) -> ca.Function:
+    """``function`` compiled to C (its common subexpressions merged first), with its
+    Jacobian if asked, loaded from the disk cache; ``function`` itself when no compiler is
+    available or compiling fails.
+
+    The cache key is the function's serialization (not its generated code), so a process
+    that finds the library pays neither the simplification nor the code generation. With
+    ``jacobian`` the library also holds ``function.jacobian()`` (found by
+    ``casadi.external`` under the name ``jac_<name>``), compiled with
+    :data:`JACOBIAN_FLAGS` in its own translation unit: for the right-hand sides handed
+    to CVODES, whose Newton iterations ask the Jacobian and whose steps the function.
 
     Parameters
     ----------
     function : casadi.Function
         An SX or MX function CasADi can generate code for.
+    jacobian : bool
+    flags : tuple of str
+        The optimization flags of the function's translation unit (-O1: the engine's
+        output graph compiles three times faster than at -O2, and runs about as fast).
 
     Returns
     -------
@@ -113,15 +131,23 @@ def compiled_with_jacobian(function: ca.Function) -> ca.Function:
     if cc is None:
         return function
     name = function.name()
-    main, jac = _source(function), _source(function.jacobian())
-    key = hashlib.sha256(main + jac + ca.__version__.encode()
-                         + " ".join(COMPILE_FLAGS + JACOBIAN_FLAGS).encode()).hexdigest()[:20]
-    library = cache_folder() / f"{name}-jac-{key}.so"
-    if not library.exists() and not _build(
-            cc, library, [(f"{name}.c", main, COMPILE_FLAGS[:1]),
-                          (f"jac_{name}.c", jac, JACOBIAN_FLAGS)]):
-        return function
+    tag = " ".join((*flags, "jac", *JACOBIAN_FLAGS) if jacobian else flags)
+    key = hashlib.sha256(function.serialize().encode() + ca.__version__.encode()
+                         + tag.encode()).hexdigest()[:20]
+    library = cache_folder() / f"{name}-{'jac-' if jacobian else ''}{key}.so"
+    if not library.exists():
+        simple = _simplified(function)
+        units = [(f"{name}.c", _source(simple), tuple(flags))]
+        if jacobian:
+            units.append((f"jac_{name}.c", _source(simple.jacobian()), JACOBIAN_FLAGS))
+        if not _build(cc, library, units):
+            return function
     return ca.external(name, str(library))
+
+
+def compiled_with_jacobian(function: ca.Function) -> ca.Function:
+    """:func:`compiled_graph` with the Jacobian (see there)."""
+    return compiled_graph(function, jacobian=True)
 
 
 def compiled(function: ca.Function) -> ca.Function:
@@ -168,7 +194,8 @@ def compiled(function: ca.Function) -> ca.Function:
     return ca.external(name, str(library))
 
 
-def evaluate(function: ca.Function, args) -> tuple[list[np.ndarray], dict]:
+def evaluate(function: ca.Function, args, stats: bool = False
+             ) -> tuple[list[np.ndarray], dict]:
     """``function(*args)`` on numpy arrays through a ``casadi.FunctionBuffer``: no
     conversion to and from ``DM`` (which costs more than a compiled integration of
     thousands of output points).
@@ -179,14 +206,18 @@ def evaluate(function: ca.Function, args) -> tuple[list[np.ndarray], dict]:
         With dense inputs and outputs.
     args : sequence
         One array per input (in order; None: zeros), each with the input's number of
-        elements (a matrix input is read column by column, as CasADi stores it).
+        elements (a matrix input is read column by column, as CasADi stores it);
+        otherwise (or with a sparse output) the ordinary call is made.
+    stats : bool
+        Return the evaluation's statistics (they cost a few milliseconds to collect).
 
     Returns
     -------
     outputs : list of ndarray
         One per output, shaped as the output (rows, columns).
     stats : dict
-        The evaluation's statistics (``function.stats()`` of this call).
+        The evaluation's statistics (``function.stats()`` of this call; empty unless
+        asked).
 
     Raises
     ------
@@ -195,18 +226,21 @@ def evaluate(function: ca.Function, args) -> tuple[list[np.ndarray], dict]:
         raises CasADi's own message (an integrator's reason).
     """
     args = list(args) + [None] * (function.n_in() - len(args))
+    arrays = [None if a is None else
+              np.ascontiguousarray(np.asarray(a, dtype=float).ravel(order="F"))
+              for a in args]
+    if any(a is not None and a.size != function.nnz_in(i) for i, a in enumerate(arrays)) \
+            or not all(function.sparsity_out(i).is_dense() for i in range(function.n_out())):
+        # a broadcast input or a sparse output: CasADi's own call sorts it out
+        res = function(*[ca.DM.zeros(function.sparsity_in(i)) if a is None else a
+                         for i, a in enumerate(args)])
+        res = res if isinstance(res, (list, tuple)) else [res]
+        return [np.asarray(r, dtype=float).reshape(function.size_out(i))
+                for i, r in enumerate(res)], {}
     buffer, run = function.buffer()
-    keep = []
-    for i, a in enumerate(args):
-        if a is None:
-            continue
-        arr = np.ascontiguousarray(np.asarray(a, dtype=float).ravel(order="F"))
-        if arr.size != function.nnz_in(i):
-            raise ValueError(f"evaluate: input {function.name_in(i)!r} of "
-                             f"{function.name()!r} needs {function.nnz_in(i)} values, got "
-                             f"{arr.size}")
-        keep.append(arr)
-        buffer.set_arg(i, memoryview(arr))
+    for i, arr in enumerate(arrays):
+        if arr is not None:
+            buffer.set_arg(i, memoryview(arr))
     outs = []
     for i in range(function.n_out()):
         rows, cols = function.size_out(i)
@@ -219,4 +253,4 @@ def evaluate(function: ca.Function, args) -> tuple[list[np.ndarray], dict]:
                    ca.DM(np.asarray(a, dtype=float).reshape(function.size_in(i), order="F"))
                    for i, a in enumerate(args)])
         raise RuntimeError(f"{function.name()}: evaluation failed")
-    return [res.T for res in outs], buffer.stats()
+    return [res.T for res in outs], (buffer.stats() if stats else {})

@@ -45,12 +45,13 @@ import casadi as ca
 import control
 import numpy as np
 
-from .compiled import compiled, compiled_with_jacobian, compiler_available, evaluate
+from .compiled import compiled_graph, compiled_with_jacobian, compiler_available, evaluate
 from .errors import SignalError, SimulationError
 from .integration import function_integrator, scaled_integrator, scaled_ode
 from .suggest import did_you_mean
 
-__all__ = ["simulate", "input_trajectory", "check_domain", "EDGE_FRACTION"]
+__all__ = ["simulate", "input_trajectory", "check_domain", "interval_integrator_of", "outputs_at",
+           "EDGE_FRACTION"]
 
 #: a held input jumping by more than this fraction of its declared scale between two output
 #: intervals is an edge: the integrator restarts there
@@ -254,8 +255,7 @@ def _fast(plant) -> dict | None:
         return cache["fast"]
     cache["fast"] = None
     z, dt, ode, ode_scaled = _odes(plant)
-    # common subexpressions merged (the same operations, shared): less code to compile
-    rhs = ca.Function("plant_rhs", [z, plant.u, plant.p, dt], [ca.cse(ode_scaled)],
+    rhs = ca.Function("plant_rhs", [z, plant.u, plant.p, dt], [ode_scaled],
                       ["z", "u", "p", "dt"], ["dz"])
     if rhs.n_instructions() + plant.h_function.n_instructions() < COMPILE_MIN_OPERATIONS:
         return None
@@ -268,9 +268,7 @@ def _fast(plant) -> dict | None:
                   "CasADi graph (same numbers, slower)", file=sys.stderr)
         return None
     fast_rhs = compiled_with_jacobian(rhs)
-    h = plant.h_function
-    fast_h = compiled(ca.Function("plant_outputs", [plant.x, plant.u, plant.p],
-                                  [ca.cse(plant.h)], h.name_in(), h.name_out()))
+    fast_h = compiled_graph(plant.h_function)
     if fast_rhs is rhs:  # compiling failed: interpreted, as without a compiler
         return None
     cache["fast"] = {"rhs": fast_rhs, "h": fast_h}
@@ -328,6 +326,24 @@ def _integrator(plant, grid: np.ndarray, rtol: float, atol: float, interval_step
     return integ
 
 
+def interval_integrator_of(plant, interval: float, *, rtol: float = 1e-6,
+                           atol: float = 1e-8, max_steps: int = 100000) -> ca.Function:
+    """A CVODES integrator of ``plant`` over one ``interval`` [s] on its scaled states
+    (``x0``, ``p`` = inputs then parameters -> ``xf``), on the compiled right-hand side
+    where there is one (:func:`_fast`), else on the graph: for loops that step the plant
+    sample by sample (the sampled ECU loop), which call it inside their own graphs."""
+    fast = _fast(plant)
+    if fast is not None:
+        return function_integrator(f"{plant.name}_interval",
+                                   _oracle(plant, fast["rhs"], False, False),
+                                   grid=float(interval), rtol=rtol, atol=atol,
+                                   max_steps=max_steps)
+    z, _dt, ode, _scaled = _odes(plant)
+    return scaled_integrator(f"{plant.name}_interval", z, ode,
+                             p=ca.vertcat(plant.u, plant.p), grid=float(interval),
+                             rtol=rtol, atol=atol, max_steps=max_steps)
+
+
 def _advance(integ, z0, p, u=None):
     """One integrator call (the only one: tests count them). Returns the states at the
     grid (nstates x points) and the CVODES steps taken; raises RuntimeError on failure."""
@@ -336,7 +352,7 @@ def _advance(integ, z0, p, u=None):
     args[names.index("x0")], args[names.index("p")] = z0, p
     if u is not None:
         args[names.index("u")] = u
-    outs, stats = evaluate(integ, args)
+    outs, stats = evaluate(integ, args, stats=True)
     return outs[integ.index_out("xf")], int(stats.get("nsteps", 0))
 
 
@@ -345,6 +361,13 @@ def _steps_of_failed(integ) -> int:
         return int(integ.stats().get("nsteps", 0))
     except RuntimeError:
         return 0
+
+
+def outputs_at(plant, x, u) -> np.ndarray:
+    """The plant's outputs (noutputs x points) at states ``x`` and inputs ``u`` (columns),
+    by the compiled output map where there is one."""
+    x = np.asarray(x, dtype=float)
+    return evaluate(_output_map(plant, x.shape[1]), [x, u, plant.parameter_vector])[0][0]
 
 
 def _output_map(plant, n: int):

@@ -28,12 +28,12 @@ import numpy as np
 
 from design.ecu_law import EcuLaw, ScheduledEcuLaw
 from design.registry import loop_definition
+from plants.compiled import evaluate
 from plants.compose import connect
 from plants.errors import SimulationError
-from plants.integration import scaled_integrator, scaled_ode
 from plants.model import ModelBuilder
 from plants.parameters import ParameterSet, parameter
-from plants.simulation import check_domain
+from plants.simulation import check_domain, interval_integrator_of, outputs_at
 
 from .results import Check, check_le
 
@@ -99,7 +99,7 @@ def run_samples(run, carry0, inputs, times, what: str):
     initial one prepended, and the per-sample records. A CVODES failure or a state that
     turns non-finite is a :class:`SimulationError` naming ``what`` and the time."""
     try:
-        carries, records = run(carry0, inputs)
+        (carries, records), _stats = evaluate(run, [carry0, inputs])
     except RuntimeError as exc:
         raise SimulationError(f"{what}: CVODES failed "
                               f"({str(exc).splitlines()[-1][:160]})") from None
@@ -161,13 +161,13 @@ def simulate_sampled_loop(plant, controller, loop, duration: float, reference, *
                    name=f"{plant.name}_with_lvdt")
     scale = plant.state_scales()
     u = held.u  # the plant's inputs, in its order
-    z, ode = scaled_ode(held.x, ca.substitute(held.f, held.p, ca.DM(held.parameter_vector)),
-                        held.state_scales())
+    z = ca.SX.sym("z", held.nstates)  # the scaled states of plant + filter
     x_phys = z[:plant.nstates] * ca.DM(scale)
     yf = z[plant.nstates]
     state = z
-    integ = scaled_integrator("ecu_interval", state, ode, p=u, grid=dt, rtol=rtol, atol=atol,
-                              max_steps=100000)
+    # on the compiled plant + filter where a C compiler is present (cached on disk)
+    integ = interval_integrator_of(held, dt, rtol=rtol, atol=atol, max_steps=100000)
+    held_p = ca.DM(held.parameter_vector)
 
     # one ECU sample: read, run the law, queue through the delay, integrate
     delay = loop.ecu.discrete_delay()
@@ -187,7 +187,7 @@ def simulate_sampled_loop(plant, controller, loop, duration: float, reference, *
     queue_next = (ca.mtimes(ca.DM(ad.reshape(nd, nd)), queue)
                   + ca.DM(bd.reshape(nd, 1)) * i_cmd) if nd else queue
     u_now = ca.vertcat(*[applied if k == ia else u[k] for k in range(plant.ninputs)])
-    nxt = integ(x0=state, p=u_now)["xf"]
+    nxt = integ(x0=state, p=ca.vertcat(u_now, held_p))["xf"]
     carry = ca.vertcat(state, xc, queue)
     carry_next = ca.vertcat(nxt, xc_next, queue_next)
     record = ca.vertcat(i_cmd, applied)
@@ -224,7 +224,7 @@ def simulate_sampled_loop(plant, controller, loop, duration: float, reference, *
     u_samples[ia, :-1] = records[1]
     u_samples[ia, -1] = records[1, -1]
     check_domain(plant, times, xs, u_samples)  # nothing non-physical is returned
-    ys = np.asarray(plant.h_function.map(n + 1)(xs, u_samples, plant.parameter_vector))
+    ys = outputs_at(plant, xs, u_samples)
     outputs = {name: ys[k] for k, name in enumerate(plant.output_names)}
     outputs["measurement"] = carries[plant.nstates]
     outputs[f"{loop.actuator}_command"] = np.append(records[0], records[0, -1])
