@@ -243,17 +243,25 @@ def _odes(plant):
     return cache["ode"]
 
 
-def _fast(plant) -> dict | None:
+def _fast(plant, stable: bool = False) -> dict | None:
     """The compiled fast path of :func:`simulate` (built once per plant; the libraries are
     cached on disk by :mod:`plants.compiled`): ``rhs(z, u, p, dt) = dt dz/dt`` with its
     Jacobian, handed to CVODES, and the outputs ``h``. None where the plant runs
-    interpreted: no C compiler (a one-line note, once per process), ``TURBOCTL_COMPILE=0``
-    or a graph too small to gain (:data:`COMPILE_MIN_OPERATIONS`). Same numbers either
-    way (the same graph; tested)."""
+    interpreted: no C compiler (a one-line note, once per process), ``TURBOCTL_COMPILE=0``,
+    a graph too small to gain (:data:`COMPILE_MIN_OPERATIONS`), or a plant whose graph
+    is not known to recur: compiled are the registered plants (``plants.load``; their
+    parameters are symbols, so every parameter set shares one library) and, with
+    ``stable``, a caller's plant built the same way every time (the sampled loop's plant
+    + LVDT filter); a study's one-off composed plant would pay gcc for a single run. Same
+    numbers either way (the same graph; tested)."""
     cache = plant.__dict__.setdefault("_simulation", {})
-    if "fast" in cache:
+    if "fast" in cache and (cache["fast"] is not None or not stable):
         return cache["fast"]
     cache["fast"] = None
+    from .registry import available
+
+    if not stable and plant.name not in available():
+        return None
     z, dt, ode, ode_scaled = _odes(plant)
     rhs = ca.Function("plant_rhs", [z, plant.u, plant.p, dt], [ode_scaled],
                       ["z", "u", "p", "dt"], ["dz"])
@@ -332,7 +340,7 @@ def interval_integrator_of(plant, interval: float, *, rtol: float = 1e-6,
     (``x0``, ``p`` = inputs then parameters -> ``xf``), on the compiled right-hand side
     where there is one (:func:`_fast`), else on the graph: for loops that step the plant
     sample by sample (the sampled ECU loop), which call it inside their own graphs."""
-    fast = _fast(plant)
+    fast = _fast(plant, stable=True)
     if fast is not None:
         return function_integrator(f"{plant.name}_interval",
                                    _oracle(plant, fast["rhs"], False, False),

@@ -33,3 +33,9 @@ class ProgressBar:
 
     def __call__(self, what: str = "") -> None:
         self.step(what)
+
+    def note(self, what: str) -> None:
+        """A line saying what is under way, without a step (at the start of a long run)."""
+        elapsed = time.perf_counter() - self.start
+        self.stream.write(f"{self.label}: {what} ({elapsed:.1f}s)\n")
+        self.stream.flush()

@@ -21,7 +21,7 @@ from .loop_validation import loop_sections, validated_loops
 from .results import FigureSpec, Section, Table, check_le, guarded
 from .seed import seed_sections
 
-__all__ = ["report_parts", "build_sections", "load_loop_artifacts"]
+__all__ = ["report_parts", "build_sections", "load_loop_artifacts", "report_jobs"]
 
 
 def _seed_part(quick: bool) -> list[Section]:
@@ -119,12 +119,89 @@ def report_parts(data: dict | None = None, artifacts: dict | None = None
     return parts
 
 
+#: the parts in the order they are handed to the workers: the longest first, so that the
+#: two cores finish together (measured: the transients, then the loops)
+_LONGEST_FIRST = ("transients", "loops", "engine", "seed", "data")
+#: the parts of a forked run, set before the workers fork (they inherit it)
+_FORKED: dict = {}
+
+
+def report_jobs() -> int:
+    """Processes the report's parts run on: ``$TURBOCTL_JOBS`` if set (1: in this
+    process, one after the other), else 2 where there are two cores or more."""
+    import os
+
+    env = os.environ.get("TURBOCTL_JOBS", "").strip()
+    if env:
+        try:
+            return max(1, int(env))
+        except ValueError:
+            raise ValueError(f"TURBOCTL_JOBS={env!r} is not a whole number") from None
+    return 2 if (os.cpu_count() or 1) >= 2 else 1
+
+
+def _run_forked(index: int) -> bytes:
+    """One part in a worker (forked: the part's function is inherited, not pickled),
+    its sections returned pickled by value (figures draw with closures)."""
+    import cloudpickle
+
+    key, title, fn = _FORKED["parts"][index]
+    return cloudpickle.dumps(guarded(key, title, lambda: fn(_FORKED["quick"])))
+
+
+def _in_parallel(parts, quick: bool, jobs: int, progress) -> dict:
+    """Every part on ``jobs`` forked workers, the longest first; ``{index: sections}``.
+    A part whose worker fails (a crash, sections that do not pickle) runs again here, so
+    the report's content never depends on the way it was computed."""
+    import multiprocessing as mp
+    import pickle
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    _FORKED.update(parts=parts, quick=quick)
+    order = sorted(range(len(parts)), key=lambda i: (
+        _LONGEST_FIRST.index(parts[i][0]) if parts[i][0] in _LONGEST_FIRST else 99, i))
+    done: dict = {}
+    pool = ProcessPoolExecutor(max_workers=min(jobs, len(parts)),
+                               mp_context=mp.get_context("fork"))
+    try:
+        futures = {pool.submit(_run_forked, i): i for i in order}
+        for fut in as_completed(futures):
+            i = futures[fut]
+            try:
+                done[i] = pickle.loads(fut.result())
+            except Exception:  # the worker died or its result did not pickle: run it here
+                key, title, fn = parts[i]
+                done[i] = guarded(key, title, lambda fn=fn: fn(quick))
+            if progress:
+                progress(parts[i][1])
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+        _FORKED.clear()
+    return done
+
+
 def build_sections(quick: bool = False, progress=None, data: dict | None = None,
                    artifacts: dict | None = None) -> list[Section]:
-    """Run every part; a part that raises becomes a section with one failed check."""
+    """Run every part; a part that raises becomes a section with one failed check.
+
+    The parts run on :func:`report_jobs` processes (forked workers, the longest part
+    first; the sections come back in the report's order, the same content as one after
+    the other). ``progress(title)`` is called as each part ends; ``progress.note(text)``,
+    where the progress object has it, at the start.
+    """
     sections: list[Section] = []
     # report_parts(data) stays callable with one argument (the tests replace it)
     parts = report_parts(data, artifacts) if artifacts else report_parts(data)
+    jobs = report_jobs()
+    note = getattr(progress, "note", None)
+    if note:
+        note(f"computing {len(parts)} parts ({', '.join(p[1] for p in parts)}) on "
+             f"{min(jobs, len(parts))} process{'es' if min(jobs, len(parts)) > 1 else ''}")
+    if jobs > 1 and len(parts) > 1:
+        done = _in_parallel(parts, quick, jobs, progress)
+        for i in range(len(parts)):
+            sections.extend(done[i])
+        return sections
     for key, title, fn in parts:
         sections.extend(guarded(key, title, lambda fn=fn: fn(quick)))
         if progress:
