@@ -490,8 +490,7 @@ def simulate_sampled_engine(cl: ClosedLoopEngine, t, x0, inputs=None, *, rtol: f
         ``selected`` the law's at each sample).
     """
     from plants.errors import SimulationError
-    from plants.integration import scaled_integrator, scaled_ode
-    from plants.simulation import check_domain, input_trajectory
+    from plants.simulation import check_domain, input_trajectory, interval_integrator_of
 
     parts = sampled_engine_loop(cl)
     held, law, delay = parts["held"], parts["law"], parts["delay"]
@@ -514,10 +513,9 @@ def simulate_sampled_engine(cl: ClosedLoopEngine, t, x0, inputs=None, *, rtol: f
                               "closed loop's")
     # the continuous part between samples: scaled states, inputs held
     scale = held.state_scales()
-    z, ode = scaled_ode(held.x, ca.substitute(held.f, held.p, ca.DM(held.parameter_vector)),
-                        scale)
-    integ = scaled_integrator("engine_ecu_interval", z, ode, p=held.u, grid=dt, rtol=rtol,
-                              atol=atol, max_steps=100000)
+    z = ca.SX.sym("z", held.nstates)  # the scaled states
+    # on the compiled continuous part where a C compiler is present (cached on disk)
+    integ = interval_integrator_of(held, dt, rtol=rtol, atol=atol, max_steps=100000)
     h_held = ca.substitute(held.h, ca.vertcat(held.x, held.p),
                            ca.vertcat(z * ca.DM(scale), ca.DM(held.parameter_vector)))
     # one sample: measure, law, delay, integrate
@@ -544,7 +542,7 @@ def simulate_sampled_engine(cl: ClosedLoopEngine, t, x0, inputs=None, *, rtol: f
                   + ca.DM(bd.reshape(nd, 1)) * demand) if nd else queue
     u_now = ca.vertcat(*[applied if name == "fuel_demand" else wv[name]
                          for name in held.input_names])
-    z_next = integ(x0=z, p=u_now)["xf"]
+    z_next = integ(x0=z, p=ca.vertcat(u_now, ca.DM(held.parameter_vector)))["xf"]
     carry = ca.vertcat(z, q, queue)
     step = ca.Function("engine_ecu_step", [carry, w],
                        [ca.vertcat(z_next, q_next, queue_next),
