@@ -24,7 +24,10 @@ def control_response(plant, t, inputs: dict, x0, method: str, rtol: float, atol:
     import control
 
     sys = plant.nlsys()
-    u = np.repeat(plant.nominal_inputs()[:, None], t.size, axis=1)
+    base = plant.nominal_inputs()
+    if hasattr(x0, "states") and hasattr(x0, "inputs"):  # an operating point, as simulate
+        base, x0 = np.asarray(x0.inputs, dtype=float), np.asarray(x0.states, dtype=float)
+    u = np.repeat(base[:, None], t.size, axis=1)
     for k, v in inputs.items():
         u[plant.input_index(k)] = v
     return control.input_output_response(
@@ -77,9 +80,13 @@ def first_call(script: str, points: int, cache: str, extra=()) -> float:
 
 def first_call_main(scenario, argv) -> bool:
     """The ``--first-call POINTS`` child of :func:`first_call`: time one simulate of
-    ``scenario(points)`` and print the seconds. False when not asked to."""
+    ``scenario(points)`` (the modules imported before: the call's own work, the compiled
+    libraries built or loaded, the integrator set up) and print the seconds. False when
+    not asked to."""
     if len(argv) < 3 or argv[1] != "--first-call":
         return False
+    import plants.simulation  # noqa: F401  (its imports, python-control's: not the call's)
+
     plant, t, inputs, x0, tol = scenario(int(argv[2]))
     t0 = time.perf_counter()
     plant.simulate(t, inputs=inputs, x0=x0, **tol)
