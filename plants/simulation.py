@@ -69,6 +69,11 @@ _CACHE_SIZE = 16
 #: second of gcc) would cost more than it saves (the test plants, small blocks)
 COMPILE_MIN_OPERATIONS = 200
 _NOTE = {"shown": False}
+#: plants with more states keep CVODES on the interpreted graph (their outputs are still
+#: compiled): measured on the 48-state turboshaft, CVODES steps on the compiled right-hand
+#: side cost 1.4x those on the graph (the Jacobian reaches CVODES through the compiled
+#: function's dense derivative blocks, not the graph's own sparsity)
+COMPILE_MAX_STATES = 32
 
 
 # --------------------------------------------------------------------------- inputs
@@ -246,7 +251,8 @@ def _odes(plant):
 def _fast(plant, stable: bool = False) -> dict | None:
     """The compiled fast path of :func:`simulate` (built once per plant; the libraries are
     cached on disk by :mod:`plants.compiled`): ``rhs(z, u, p, dt) = dt dz/dt`` with its
-    Jacobian, handed to CVODES, and the outputs ``h``. None where the plant runs
+    Jacobian, handed to CVODES (None above :data:`COMPILE_MAX_STATES` states), and the
+    outputs ``h``. None where the plant runs
     interpreted: no C compiler (a one-line note, once per process), ``TURBOCTL_COMPILE=0``,
     a graph too small to gain (:data:`COMPILE_MIN_OPERATIONS`), or a plant whose graph
     is not known to recur: compiled are the registered plants (``plants.load``; their
@@ -275,10 +281,14 @@ def _fast(plant, stable: bool = False) -> dict | None:
             print("note: no C compiler found (gcc/cc): simulating with the interpreted "
                   "CasADi graph (same numbers, slower)", file=sys.stderr)
         return None
-    fast_rhs = compiled_with_jacobian(rhs)
     fast_h = compiled_graph(plant.h_function)
-    if fast_rhs is rhs:  # compiling failed: interpreted, as without a compiler
+    if fast_h is plant.h_function:  # compiling failed: interpreted, as without a compiler
         return None
+    fast_rhs = None
+    if plant.nstates <= COMPILE_MAX_STATES:
+        fast_rhs = compiled_with_jacobian(rhs)
+        if fast_rhs is rhs:
+            return None
     cache["fast"] = {"rhs": fast_rhs, "h": fast_h}
     return cache["fast"]
 
@@ -314,7 +324,7 @@ def _integrator(plant, grid: np.ndarray, rtol: float, atol: float, interval_step
     if key in cache:
         return cache[key]
     fast = _fast(plant)
-    if fast is not None:
+    if fast is not None and fast["rhs"] is not None:
         integ = function_integrator(f"{plant.name}_sim",
                                     _oracle(plant, fast["rhs"], with_u, scaled),
                                     grid=[float(v) for v in grid], rtol=rtol, atol=atol,
@@ -341,7 +351,7 @@ def interval_integrator_of(plant, interval: float, *, rtol: float = 1e-6,
     where there is one (:func:`_fast`), else on the graph: for loops that step the plant
     sample by sample (the sampled ECU loop), which call it inside their own graphs."""
     fast = _fast(plant, stable=True)
-    if fast is not None:
+    if fast is not None and fast["rhs"] is not None:
         return function_integrator(f"{plant.name}_interval",
                                    _oracle(plant, fast["rhs"], False, False),
                                    grid=float(interval), rtol=rtol, atol=atol,
