@@ -38,17 +38,20 @@ from __future__ import annotations
 
 import math
 import numbers
+import sys
 from collections.abc import Mapping
 
 import casadi as ca
 import control
 import numpy as np
 
+from .compiled import compiled_graph, compiled_with_jacobian, compiler_available, evaluate
 from .errors import SignalError, SimulationError
-from .integration import scaled_integrator, scaled_ode
+from .integration import function_integrator, scaled_integrator, scaled_ode
 from .suggest import did_you_mean
 
-__all__ = ["simulate", "input_trajectory", "check_domain", "EDGE_FRACTION"]
+__all__ = ["simulate", "input_trajectory", "check_domain", "interval_integrator_of", "outputs_at",
+           "EDGE_FRACTION"]
 
 #: a held input jumping by more than this fraction of its declared scale between two output
 #: intervals is an edge: the integrator restarts there
@@ -62,6 +65,15 @@ _INTERVAL_FRACTION = 20
 #: bisection halvings that locate a domain crossing inside an interval (to 1e-9 of it)
 _LOCATE_HALVINGS = 30
 _CACHE_SIZE = 16
+#: graphs of fewer operations than this run interpreted: compiling them (a fraction of a
+#: second of gcc) would cost more than it saves (the test plants, small blocks)
+COMPILE_MIN_OPERATIONS = 200
+_NOTE = {"shown": False}
+#: plants with more states keep CVODES on the interpreted graph (their outputs are still
+#: compiled): measured on the 48-state turboshaft, CVODES steps on the compiled right-hand
+#: side cost 1.4x those on the graph (the Jacobian reaches CVODES through the compiled
+#: function's dense derivative blocks, not the graph's own sparsity)
+COMPILE_MAX_STATES = 32
 
 
 # --------------------------------------------------------------------------- inputs
@@ -236,38 +248,130 @@ def _odes(plant):
     return cache["ode"]
 
 
+def _fast(plant, stable: bool = False) -> dict | None:
+    """The compiled fast path of :func:`simulate` (built once per plant; the libraries are
+    cached on disk by :mod:`plants.compiled`): ``rhs(z, u, p, dt) = dt dz/dt`` with its
+    Jacobian, handed to CVODES (None above :data:`COMPILE_MAX_STATES` states), and the
+    outputs ``h``. None where the plant runs
+    interpreted: no C compiler (a one-line note, once per process), ``TURBOCTL_COMPILE=0``,
+    a graph too small to gain (:data:`COMPILE_MIN_OPERATIONS`), or a plant whose graph
+    is not known to recur: compiled are the registered plants (``plants.load``; their
+    parameters are symbols, so every parameter set shares one library) and, with
+    ``stable``, a caller's plant built the same way every time (the sampled loop's plant
+    + LVDT filter); a study's one-off composed plant would pay gcc for a single run. Same
+    numbers either way (the same graph; tested)."""
+    cache = plant.__dict__.setdefault("_simulation", {})
+    if "fast" in cache and (cache["fast"] is not None or not stable):
+        return cache["fast"]
+    cache["fast"] = None
+    from .registry import available
+
+    if not stable and plant.name not in available():
+        return None
+    z, dt, ode, ode_scaled = _odes(plant)
+    rhs = ca.Function("plant_rhs", [z, plant.u, plant.p, dt], [ode_scaled],
+                      ["z", "u", "p", "dt"], ["dz"])
+    if rhs.n_instructions() + plant.h_function.n_instructions() < COMPILE_MIN_OPERATIONS:
+        return None
+    if not compiler_available():
+        import os
+
+        if os.environ.get("TURBOCTL_COMPILE", "1") != "0" and not _NOTE["shown"]:
+            _NOTE["shown"] = True
+            print("note: no C compiler found (gcc/cc): simulating with the interpreted "
+                  "CasADi graph (same numbers, slower)", file=sys.stderr)
+        return None
+    fast_h = compiled_graph(plant.h_function)
+    if fast_h is plant.h_function:  # compiling failed: interpreted, as without a compiler
+        return None
+    fast_rhs = None
+    if plant.nstates <= COMPILE_MAX_STATES:
+        fast_rhs = compiled_with_jacobian(rhs)
+        if fast_rhs is rhs:
+            return None
+    cache["fast"] = {"rhs": fast_rhs, "h": fast_h}
+    return cache["fast"]
+
+
+def _oracle(plant, rhs: ca.Function, with_u: bool, scaled: bool) -> ca.Function:
+    """The DAE of :func:`_integrator` (same parameters and controls as the SX one) calling
+    the compiled right-hand side."""
+    nx, nu, npar = plant.nstates, plant.ninputs, plant.p.numel()
+    t, x, alg = ca.MX.sym("t"), ca.MX.sym("x", nx), ca.MX.sym("z", 0)
+    extra = 1 if scaled else 0
+    if with_u:
+        p, u = ca.MX.sym("p", npar + extra), ca.MX.sym("u", nu)
+        uu, pp = u, p[:npar]
+    else:
+        p, u = ca.MX.sym("p", nu + npar + extra), ca.MX.sym("u", 0)
+        uu, pp = p[:nu], p[nu:nu + npar]
+    dt = p[p.numel() - 1] if scaled else ca.MX(1.0)
+    none = ca.MX(0, 1)
+    return ca.Function(f"{plant.name}_dae", [t, x, alg, p, u],
+                       [rhs(x, uu, pp, dt), none, none, none], ca.dyn_in(), ca.dyn_out())
+
+
 def _integrator(plant, grid: np.ndarray, rtol: float, atol: float, interval_steps: int,
                 with_u: bool, scaled: bool = False):
     """A CVODES integrator from 0 over ``grid`` (relative times [s]; with ``scaled``, in
     units of the last parameter ``dt``), cached on the plant: the plant is autonomous, so
     one integrator serves every chunk of the same relative grid. With ``with_u`` the inputs
     are piecewise-constant controls (one value per interval); otherwise they enter as
-    parameters and CVODES steps freely across the grid and interpolates there."""
+    parameters and CVODES steps freely across the grid and interpolates there. The
+    right-hand side is the compiled one where there is one (:func:`_fast`)."""
     key = (grid.tobytes(), rtol, atol, interval_steps, with_u, scaled)
     cache = plant.__dict__.setdefault("_integrators", {})
     if key in cache:
         return cache[key]
-    z, dt, ode, ode_scaled = _odes(plant)
-    pars = ca.vertcat(plant.p, dt) if scaled else plant.p
-    rhs = ode_scaled if scaled else ode
-    integ = scaled_integrator(f"{plant.name}_sim", z, rhs,
-                              p=pars if with_u else ca.vertcat(plant.u, pars),
-                              u=plant.u if with_u else None, grid=[float(v) for v in grid],
-                              rtol=rtol, atol=atol, max_steps=interval_steps)
+    fast = _fast(plant)
+    if fast is not None and fast["rhs"] is not None:
+        integ = function_integrator(f"{plant.name}_sim",
+                                    _oracle(plant, fast["rhs"], with_u, scaled),
+                                    grid=[float(v) for v in grid], rtol=rtol, atol=atol,
+                                    max_steps=interval_steps)
+    else:
+        z, dt, ode, ode_scaled = _odes(plant)
+        pars = ca.vertcat(plant.p, dt) if scaled else plant.p
+        rhs = ode_scaled if scaled else ode
+        integ = scaled_integrator(f"{plant.name}_sim", z, rhs,
+                                  p=pars if with_u else ca.vertcat(plant.u, pars),
+                                  u=plant.u if with_u else None,
+                                  grid=[float(v) for v in grid], rtol=rtol, atol=atol,
+                                  max_steps=interval_steps)
     if len(cache) >= _CACHE_SIZE:
         cache.pop(next(iter(cache)))
     cache[key] = integ
     return integ
 
 
+def interval_integrator_of(plant, interval: float, *, rtol: float = 1e-6,
+                           atol: float = 1e-8, max_steps: int = 100000) -> ca.Function:
+    """A CVODES integrator of ``plant`` over one ``interval`` [s] on its scaled states
+    (``x0``, ``p`` = inputs then parameters -> ``xf``), on the compiled right-hand side
+    where there is one (:func:`_fast`), else on the graph: for loops that step the plant
+    sample by sample (the sampled ECU loop), which call it inside their own graphs."""
+    fast = _fast(plant, stable=True)
+    if fast is not None and fast["rhs"] is not None:
+        return function_integrator(f"{plant.name}_interval",
+                                   _oracle(plant, fast["rhs"], False, False),
+                                   grid=float(interval), rtol=rtol, atol=atol,
+                                   max_steps=max_steps)
+    z, _dt, ode, _scaled = _odes(plant)
+    return scaled_integrator(f"{plant.name}_interval", z, ode,
+                             p=ca.vertcat(plant.u, plant.p), grid=float(interval),
+                             rtol=rtol, atol=atol, max_steps=max_steps)
+
+
 def _advance(integ, z0, p, u=None):
     """One integrator call (the only one: tests count them). Returns the states at the
     grid (nstates x points) and the CVODES steps taken; raises RuntimeError on failure."""
-    args = {"x0": z0, "p": p}
+    names = integ.name_in()
+    args = [None] * len(names)
+    args[names.index("x0")], args[names.index("p")] = z0, p
     if u is not None:
-        args["u"] = u
-    res = integ(**args)
-    return np.asarray(res["xf"]), int(integ.stats().get("nsteps", 0))
+        args[names.index("u")] = u
+    outs, stats = evaluate(integ, args, stats=True)
+    return outs[integ.index_out("xf")], int(stats.get("nsteps", 0))
 
 
 def _steps_of_failed(integ) -> int:
@@ -277,11 +381,20 @@ def _steps_of_failed(integ) -> int:
         return 0
 
 
+def outputs_at(plant, x, u) -> np.ndarray:
+    """The plant's outputs (noutputs x points) at states ``x`` and inputs ``u`` (columns),
+    by the compiled output map where there is one."""
+    x = np.asarray(x, dtype=float)
+    return evaluate(_output_map(plant, x.shape[1]), [x, u, plant.parameter_vector])[0][0]
+
+
 def _output_map(plant, n: int):
     """``h`` mapped over ``n`` samples, the parameters passed once (not repeated)."""
     cache = plant.__dict__.setdefault("_output_maps", {})
     if n not in cache:
-        cache[n] = plant.h_function.map("h_map", "serial", n, [2], [])
+        fast = _fast(plant)
+        h = plant.h_function if fast is None else fast["h"]
+        cache[n] = h.map("h_map", "serial", n, [2], [])
     return cache[n]
 
 
@@ -316,7 +429,7 @@ class _Domain:
         if self._fn is not None:
             if m not in self._maps:
                 self._maps[m] = self._fn.map("domain_map", "serial", m, [2], [])
-            y = np.asarray(self._maps[m](x, u, p)).reshape(len(self.out_rows), m)
+            y = evaluate(self._maps[m], [x, u, p])[0][0].reshape(len(self.out_rows), m)
         for r, (is_state, i) in enumerate(self.rows):
             v[r] = x[i] if is_state else y[i]
         return v
@@ -430,7 +543,7 @@ def simulate(plant, t, inputs=None, x0=None, *, rtol=1e-6, atol=1e-8, max_steps=
             run.careful(a, b, edges)
 
     x = run.z * scale[:, None]
-    y = np.asarray(_output_map(plant, n)(x, u_samples, p))
+    y = evaluate(_output_map(plant, n), [x, u_samples, p])[0][0]
     run.check_outputs(y)  # the last fast segment's domain, from the outputs at hand
     if not np.all(np.isfinite(y)):
         k = int(np.flatnonzero(~np.all(np.isfinite(y), axis=0))[0])
