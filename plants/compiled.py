@@ -24,6 +24,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from .cache import cache_folder
+
 __all__ = ["compiled", "compiled_graph", "compiled_with_jacobian", "compiler_available",
            "evaluate", "cache_folder", "COMPILE_FLAGS", "JACOBIAN_FLAGS"]
 
@@ -33,15 +35,6 @@ COMPILE_FLAGS = ("-O2", "-shared", "-fPIC")
 #: called a few times per run (CVODES refactors rarely), so compile time matters more
 #: than speed there (-O0: 4-5 s for the engine's, against 30 s at -O1)
 JACOBIAN_FLAGS = ("-O0",)
-
-
-def cache_folder() -> Path:
-    """The folder of the compiled libraries (created on first use)."""
-    env = os.environ.get("TURBOCTL_CACHE")
-    if env:
-        return Path(env)
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "turboctl"
 
 
 def _compiler() -> str | None:

@@ -81,6 +81,9 @@ def register(sub):
     p.add_argument("--fmu", metavar="FILE", type=output_file, help="the FMU file to write")
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="with --plant: a parameter of the FMU (its start value)")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 

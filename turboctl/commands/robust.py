@@ -63,7 +63,7 @@ def register(sub):
         "health; docs/robustness.md), trim and linearize every sample at its own "
         "operating point, evaluate the shipped design there (PM, GM, disk margin, "
         "bandwidth, Ms, overshoot, settling, steady error) and run a small nonlinear "
-        "closed-loop step; report the yield per spec and overall with a 95 %% "
+        "closed-loop step; report the yield per spec and overall with a 95 % "
         "Clopper-Pearson interval, the worst sample (reproducible from the seed and its "
         "index), a sensitivity ranking and the worst case over the uncertainty box. "
         "Samples run on every core (joblib) or on a Dask cluster (--scheduler, or "
@@ -106,6 +106,9 @@ def register(sub):
                    type=output_folder(_is_robust_folder, MARKER), help="output folder")
     p.add_argument("--allow-fail", action="store_true",
                    help="exit 0 even when the yield is below the target")
+    from ..common import with_defaults
+
+    with_defaults(p)
     p.set_defaults(func=run)
 
 
