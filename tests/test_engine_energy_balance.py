@@ -7,11 +7,12 @@ step,
     int (Q_fuel - P_shaft - dH_exhaust - P_mech - Q_unburnt) dt = E(T) - E(0)
 
 with the energy stored in the model's states: the spools' kinetic energy (the PT with the
-load inertia referred to it) and the gas in the combustor and the plenums, ``m e(T)``
-each with the NASA-polynomial gas model (``e = h - R T``, sensible enthalpy from
-298.15 K). The residual, relative to the fuel energy over the window: below 1e-5 in
-steady state; in transients see the bound in the test. The stored-energy formula is
-written here from the parameters, independently of the plant's equations.
+load inertia referred to it) and the gas in the combustor and the plenums, ``m e(T, f)``
+each at its pressure, temperature and fuel-air ratio states with the NASA-polynomial gas
+model (``e = h - R T``, sensible enthalpy from 298.15 K). The residual, relative to the
+fuel energy over the window: below 1e-5 in steady state and in transients. The
+stored-energy formula is written here from the parameters, independently of the plant's
+equations.
 """
 
 import math
@@ -51,26 +52,34 @@ def gas_energy(gas, p, T, volume):
     return p * volume / (R * T) * (float(gas.enthalpy(T)) - R * T)
 
 
-def stored_energy(engine, x, y):
+#: the engine's gas volumes: (volume parameter, pressure, temperature, fuel-air ratio
+#: state or None for air)
+VOLUMES = (
+    ("interstage_volume", "lpc_delivery_pressure", "lpc_delivery_temperature", None),
+    ("recuperator_cold_volume", "combustor_inlet_pressure", "combustor_inlet_temperature",
+     None),
+    ("combustor_volume", "combustor_pressure", "turbine_inlet_temperature",
+     "combustor_products_fuel_air_ratio"),
+    ("hpt_exit_volume", "hpt_exit_pressure", "hpt_exit_temperature",
+     "hpt_exit_fuel_air_ratio"),
+    ("lpt_exit_volume", "lpt_exit_pressure", "lpt_exit_temperature",
+     "lpt_exit_fuel_air_ratio"),
+    ("exhaust_volume", "pt_exit_pressure", "pt_exit_temperature", "pt_exit_fuel_air_ratio"),
+)
+
+
+def stored_energy(engine, x):
     """Kinetic energy of the spools and internal energy of the gas volumes [J]: air in
-    the station-x and station-3 plenums, the products (at their fuel-air ratio, an
-    output) in the combustor and the plenums at 5, 6 and 8, each at its state pressure
-    and the temperature the model gives its gas (the inflow's: the station outputs)."""
+    the station-x and station-3 plenums, the products in the combustor and the plenums
+    at 5, 6 and 8, each at its pressure, temperature and fuel-air ratio states."""
     p = engine.params
-    s = lambda n: x[..., engine.state_index(n)]  # noqa: E731
-    o = lambda n: y[..., engine.output_index(n)]  # noqa: E731
+    s = lambda n: float(x[engine.state_index(n)])  # noqa: E731
     pt_inertia = p.pt_inertia + p.load_inertia / p.gear_ratio**2
     kinetic = 0.5 * (p.lp_inertia * s("lp_speed")**2 + p.hp_inertia * s("hp_speed")**2
                      + pt_inertia * s("pt_speed")**2)
-    products = thermo.SemiPerfectGas(float(o("products_fuel_air_ratio")))
-    gas = (gas_energy(thermo.AIR, s("lpc_delivery_pressure"), o("Tx"), p.interstage_volume)
-           + gas_energy(thermo.AIR, s("combustor_inlet_pressure"), o("T3"),
-                        p.recuperator_cold_volume)
-           + gas_energy(products, s("combustor_pressure"), s("turbine_inlet_temperature"),
-                        p.combustor_volume)
-           + gas_energy(products, s("hpt_exit_pressure"), o("T5"), p.hpt_exit_volume)
-           + gas_energy(products, s("lpt_exit_pressure"), o("T6"), p.lpt_exit_volume)
-           + gas_energy(products, s("pt_exit_pressure"), o("T8"), p.exhaust_volume))
+    gas = sum(gas_energy(thermo.AIR if far is None else thermo.SemiPerfectGas(s(far)),
+                         s(pressure), s(temperature), getattr(p, volume))
+              for volume, pressure, temperature, far in VOLUMES)
     return kinetic + gas
 
 
@@ -96,15 +105,14 @@ def test_transient_first_law_closes_to_1e5(engine, design, factor):
     x = x if x.shape[0] == t.size else x.T
     y = y if y.shape[0] == t.size else y.T
     flow_in = np.trapezoid(net_power(engine, y), t)
-    stored = stored_energy(engine, x[-1], y[-1]) - stored_energy(engine, x[0], y[0])
+    stored = stored_energy(engine, x[-1]) - stored_energy(engine, x[0])
     fuel_energy = np.trapezoid(y[:, engine.output_index("heat_added")], t)
     # the window is a real transient: the stored energy changes by far more than the bound
     assert abs(stored) > 1e-3 * fuel_energy
-    # With variable c_p the pressure-only plenums (gas at the temperature of its inflow)
-    # no longer conserve their stored energy m e(T) (with constant c_p it was p V /
-    # (gamma - 1), independent of T), and the products' composition is quasi-static:
-    # measured -6.4e-5 (fuel +10 %) and 1.1e-4 (-15 %) of the fuel energy, of which the
-    # composition 1.2e-5 and 1.9e-5 (docs/plants/engine.md, Energy balance in
-    # transients). The issue's 1e-5 needs plenum temperature states and composition
-    # states; until then the bound is the measured residual with margin.
-    assert abs(flow_in - stored) < 2e-4 * fuel_energy
+    # Every gas volume carries its energy (temperature state) and the products their
+    # composition (fuel-air ratio states), so the stored energy m e(T, f) is exactly what
+    # the flows deliver: measured -3.1e-6 (fuel +10 %) and -3.7e-6 (-15 %), the steady
+    # smoothing bias of the neighbouring operating points (-3.3e-6 at design, -3.7e-6 at
+    # 80 %), not the transient (docs/plants/engine.md, Energy balance in transients).
+    # With pressure-only plenums and a quasi-static composition it was -6.4e-5 and 1.1e-4.
+    assert abs(flow_in - stored) < 1e-5 * fuel_energy

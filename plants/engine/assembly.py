@@ -5,8 +5,9 @@ HPC exit, 2 HPC exit / recuperator cold inlet, 3 recuperator cold exit / combust
 4 combustor exit / HPT inlet (TIT), 5 HPT exit / LPT inlet, 6 = 7 LPT exit / PTS / PT
 inlet, 8 PT exit / recuperator hot inlet, 9 exhaust.
 
-States (12): the three spool speeds; the LPC and HPC duct flows (Greitzer inertia);
-the plenum pressures at x, 3, 5, 6 and 8; pressure and temperature of the combustor gas.
+States (21): the three spool speeds; the LPC and HPC duct flows (Greitzer inertia);
+pressure and temperature of the gas volumes at x, 3, 4 (the combustor), 5, 6 and 8, and
+the fuel-air ratio of the products in the combustor and the volumes at 5, 6 and 8.
 :func:`engine_equations` declares them and calls one function per component
 (:func:`inlet_and_igv` ... :func:`plenums`), each returning its named downstream
 quantities; the outputs are the rows of :func:`engine_output_rows`.
@@ -60,13 +61,14 @@ from .thermo import (
     AIR,
     STOICHIOMETRIC_FUEL_AIR_RATIO,
     SemiPerfectGas,
+    burnt_mass_fraction,
     isentropic_efficiency,
     mixture_sensible_enthalpy,
     smooth_floor,
     stagnation_density,
 )
 from .turbine import stator_area_factor, turbine
-from .volume import plenum_pressure_rate
+from .volume import gas_volume_rates
 
 __all__ = ["EngineParameters", "build_engine", "engine_equations", "LPC_STAGES",
            "HPC_AXIAL_STAGES"]
@@ -85,8 +87,10 @@ RPM = "rpm"
 _ABSOLUTE_PRESSURES = ("lpc_delivery_pressure", "combustor_inlet_pressure", "combustor_pressure",
                        "hpt_exit_pressure", "lpt_exit_pressure", "pt_exit_pressure", "p1", "px",
                        "p2", "p3", "p4", "p5", "p6", "p8")
-_ABSOLUTE_TEMPERATURES = ("turbine_inlet_temperature", "tit", "T1", "Tx", "T2", "T3", "T5",
-                          "T6", "T8", "T9")
+_ABSOLUTE_TEMPERATURES = ("turbine_inlet_temperature", "lpc_delivery_temperature",
+                          "combustor_inlet_temperature", "hpt_exit_temperature",
+                          "lpt_exit_temperature", "pt_exit_temperature", "tit", "T1", "Tx",
+                          "T2", "T3", "T5", "T6", "T8", "T9")
 
 #: Heat per kg of fuel that takes the stoichiometric products from 298.15 K to 2000 K
 #: [J/kg] (the smallest heating value the model accepts).
@@ -95,7 +99,8 @@ _STOICHIOMETRIC_HEAT_TO_2000K = float(
     * mixture_sensible_enthalpy(2000.0, STOICHIOMETRIC_FUEL_AIR_RATIO))
 
 _GUESS = {"px": 3.663, "p3": 13.924, "p4": 13.367, "p5": 6.229, "p6": 3.636, "p8": 1.0417,
-          "T4": 1463.15}
+          "T4": 1463.15, "Tx": 452.7, "T3": 803.7, "T5": 1238.4, "T6": 1102.8, "T8": 880.2,
+          "far": 0.01968}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -355,7 +360,7 @@ def load_demand_input(b: ModelBuilder):
 
 def engine_equations(b: ModelBuilder, fuel_flow, igv_angle, pts_angle, load_torque,
                      ambient_pressure, ambient_temperature, load_demand=0.0) -> dict:
-    """Declare the engine's 12 states, right-hand sides and outputs on builder ``b``.
+    """Declare the engine's 21 states, right-hand sides and outputs on builder ``b``.
 
     The arguments are expressions: the stand-alone plant passes its inputs, the coupled
     turboshaft the EHSA vane angles. ``fuel_flow`` may also be a callable that receives
@@ -400,6 +405,27 @@ def engine_equations(b: ModelBuilder, fuel_flow, igv_angle, pts_angle, load_torq
                   scale=3e5, nominal=_GUESS["p6"] * pa0, display="bar", low=0.0)
     p_8 = b.state("pt_exit_pressure", "Pa", "PT exit plenum pressure (station 8)",
                   scale=1e5, nominal=_GUESS["p8"] * pa0, display="bar", low=0.0)
+    # the volumes' energy and composition (volume.gas_volume_rates): the gas temperature
+    # of each plenum and the products' fuel-air ratio from the combustor to the exhaust
+    t_x = b.state("lpc_delivery_temperature", "K", "LPC exit plenum gas temperature "
+                  "(station x)", scale=500.0, nominal=_GUESS["Tx"], low=0.0)
+    t_3 = b.state("combustor_inlet_temperature", "K", "station-3 plenum gas temperature "
+                  "(recuperator cold exit, combustor inlet)", scale=1000.0,
+                  nominal=_GUESS["T3"], low=0.0)
+    f_4 = b.state("combustor_products_fuel_air_ratio", "", "fuel-air ratio of the "
+                  "combustor gas (station 4)", scale=0.02, nominal=_GUESS["far"])
+    t_5 = b.state("hpt_exit_temperature", "K", "HPT-LPT plenum gas temperature "
+                  "(station 5)", scale=1000.0, nominal=_GUESS["T5"], low=0.0)
+    f_5 = b.state("hpt_exit_fuel_air_ratio", "", "fuel-air ratio of the HPT-LPT plenum "
+                  "gas (station 5)", scale=0.02, nominal=_GUESS["far"])
+    t_6 = b.state("lpt_exit_temperature", "K", "LPT-PT plenum gas temperature "
+                  "(stations 6-7)", scale=1000.0, nominal=_GUESS["T6"], low=0.0)
+    f_6 = b.state("lpt_exit_fuel_air_ratio", "", "fuel-air ratio of the LPT-PT plenum gas "
+                  "(stations 6-7)", scale=0.02, nominal=_GUESS["far"])
+    t_8 = b.state("pt_exit_temperature", "K", "PT exit plenum gas temperature "
+                  "(station 8)", scale=1000.0, nominal=_GUESS["T8"], low=0.0)
+    f_8 = b.state("pt_exit_fuel_air_ratio", "", "fuel-air ratio of the PT exit plenum gas "
+                  "(station 8)", scale=0.02, nominal=_GUESS["far"])
     b.domain("lp_speed", "hp_speed", "pt_speed", low=0.0,
              reason="a spool does not turn backwards")
     b.domain(*_ABSOLUTE_PRESSURES, low=0.0, reason="absolute pressure")
@@ -411,24 +437,28 @@ def engine_equations(b: ModelBuilder, fuel_flow, igv_angle, pts_angle, load_torq
         fuel_flow = fuel_flow({"combustor_pressure": p_4, "hp_speed": w_hp,
                                "lp_speed": w_lp, "pt_speed": w_pt})
 
-    gas = gas_properties(p, fuel_flow, m_hpc)
+    gas = gas_properties(f_4, f_5, f_6, f_8)
     px_, p3_, p4_, p5_, p6_, p8_ = (guarded_pressure(v)
                                     for v in (p_x, p_3, p_4, p_5, p_6, p_8))
     t4_ = guarded_temperature(t_4)
+    volumes = {"x": (p_x, t_x, None), "3": (p_3, t_3, None), "5": (p_5, t_5, f_5),
+               "6": (p_6, t_6, f_6), "8": (p_8, t_8, f_8)}
 
-    # components from intake to exhaust; each returns its named downstream quantities
+    # components from intake to exhaust; each returns its named downstream quantities;
+    # each takes its inlet gas at the state of the volume upstream
     inlet = inlet_and_igv(p, igv_angle, ambient_pressure, ambient_temperature)
     lpc = low_pressure_compressor(b, gas, inlet, w_lp, m_lpc, p_x)
-    hpc = high_pressure_compressor(b, gas, lpc["T_x"], w_hp, m_hpc, px_, p_3)
-    hpt = high_pressure_turbine(p, gas, w_hp, p4_, t4_, p5_)
-    lpt = low_pressure_turbine(p, gas, w_lp, p5_, hpt["T_exit"], p6_)
-    pt = power_turbine_and_stator(p, gas, w_pt, p6_, lpt["T_exit"], p8_, pts_angle)
-    rec = recuperator_and_exhaust(p, gas, m_hpc, hpc["T_2"], pt["T_exit"], p8_,
+    hpc = high_pressure_compressor(b, gas, guarded_temperature(t_x), w_hp, m_hpc, px_, p_3)
+    hpt = high_pressure_turbine(p, gas.combustor, w_hp, p4_, t4_, p5_)
+    lpt = low_pressure_turbine(p, gas.hpt_exit, w_lp, p5_, guarded_temperature(t_5), p6_)
+    pt = power_turbine_and_stator(p, gas.lpt_exit, w_pt, p6_, guarded_temperature(t_6), p8_,
+                                  pts_angle)
+    rec = recuperator_and_exhaust(p, gas, m_hpc, hpc["T_2"], guarded_temperature(t_8), p8_,
                                   inlet["p_ambient"])
-    comb = combustor(b, gas, fuel_flow, p3_, rec["T_3"], p4_, t4_, hpt["flow"])
+    comb = combustor(b, gas, fuel_flow, p3_, t_3, p4_, t4_, f_4, hpt["flow"])
     gear = gearbox_and_load(p, w_pt, load_torque, load_demand)
     spools(b, w_lp, w_hp, w_pt, lpc, hpc, hpt, lpt, pt, gear)
-    plenums(b, gas, m_lpc, m_hpc, lpc["T_x"], rec, comb, hpt, lpt, pt)
+    plenums(b, gas, volumes, m_lpc, m_hpc, lpc, rec, comb, hpt, lpt, pt)
 
     stations = {"p_x": p_x, "p_3": p_3, "p_4": p_4, "p_5": p_5, "p_6": p_6, "p_8": p_8,
                 "T_4": t_4}
@@ -458,43 +488,36 @@ def declare_rated_values(b: ModelBuilder, n, rpm) -> None:
 # ------------------------------------------------------------------------ components
 @dataclass(frozen=True)
 class GasProperties:
-    """The two gases of the engine (:class:`~plants.engine.thermo.SemiPerfectGas`): dry
-    ``air`` (intake to combustor inlet) and the combustion ``products`` at the
-    combustor's fuel-air ratio ``far`` (combustor to exhaust); ``R``, ``R_gas`` their
-    gas constants [J/(kg K)]."""
+    """The gases of the engine (:class:`~plants.engine.thermo.SemiPerfectGas`): dry
+    ``air`` (intake to combustor inlet) and the combustion products in the combustor
+    (``combustor``, also ``products``) and in the volumes at stations 5 (``hpt_exit``), 6
+    (``lpt_exit``) and 8 (``pt_exit``), each at its fuel-air ratio state (``fars``, the
+    same order); ``R`` the gas constant of air [J/(kg K)]."""
 
     air: object
-    products: object
-    far: object
+    combustor: object
+    hpt_exit: object
+    lpt_exit: object
+    pt_exit: object
+    fars: tuple
 
     @property
     def R(self):
         return self.air.R
 
     @property
-    def R_gas(self):
-        return self.products.R
+    def products(self):
+        return self.combustor
+
+    @property
+    def far(self):
+        return self.fars[0]
 
 
-def products_fuel_air_ratio(p, fuel_flow, hpc_flow):
-    """Fuel-air ratio of the combustion products [-]: the burning fraction
-    (:func:`~plants.engine.combustor.burning_fraction`) times ``mdot_f / mdot_HPC``.
-
-    The composition of the gas from the combustor to the exhaust, quasi-static (no
-    transport delay). On the HPC duct flow, a state, rather than the liner flow (which
-    depends on ``T_3`` and so on the turbines through the recuperator: an algebraic loop);
-    the two are equal at every steady state. Floored at 0.05 kg/s of air (it divides);
-    capped at stoichiometric by the gas model."""
-    air = smooth_floor(hpc_flow, 0.05, 0.01)
-    return burning_fraction(fuel_flow, air, p.flameout_fuel_air_ratio,
-                            p.flameout_band) * fuel_flow / air
-
-
-def gas_properties(p, fuel_flow, hpc_flow) -> GasProperties:
-    """Air and the combustion products at :func:`products_fuel_air_ratio` (symbolic or
-    numeric)."""
-    far = products_fuel_air_ratio(p, fuel_flow, hpc_flow)
-    return GasProperties(AIR, SemiPerfectGas(far), far)
+def gas_properties(*fars) -> GasProperties:
+    """Air and the combustion products at the fuel-air ratios ``fars`` of the combustor
+    and the volumes at 5, 6 and 8 (symbolic or numeric)."""
+    return GasProperties(AIR, *(SemiPerfectGas(f) for f in fars), tuple(fars))
 
 
 def guarded_pressure(v):
@@ -622,70 +645,74 @@ def high_pressure_compressor(b: ModelBuilder, gas: GasProperties, T_x, hp_speed,
                                                 hpca["work"] + rad["work"])}
 
 
-def high_pressure_turbine(p, gas: GasProperties, hp_speed, p_4, T_4, p_5) -> dict:
+def high_pressure_turbine(p, gas, hp_speed, p_4, T_4, p_5) -> dict:
     """The HPT (one stage) between the combustor (station 4) and station 5 (guarded
-    pressures and temperature). Returns the :func:`~plants.engine.turbine.turbine` result
-    plus ``T_exit``, its guarded exit temperature ``T_5``."""
+    pressures and temperature), on the combustor's ``gas``. Returns the
+    :func:`~plants.engine.turbine.turbine` result plus ``T_exit``, its guarded exit
+    temperature ``T_5``, and ``h_exit``, the exit gas's sensible enthalpy [J/kg]."""
     hpt = turbine(p.hpt_flow_capacity, hp_speed, p_4, T_4, p_5, mean_radius=p.hpt_mean_radius,
                   peak_efficiency=p.hpt_peak_efficiency,
                   design_velocity_ratio=p.hpt_design_velocity_ratio, stages=1.0,
-                  gas=gas.products, smoothing=p.turbine_flow_smoothing)
-    return dict(hpt, T_exit=guarded_temperature(hpt["T_out"]))
+                  gas=gas, smoothing=p.turbine_flow_smoothing)
+    return dict(hpt, T_exit=guarded_temperature(hpt["T_out"]), h_exit=gas.enthalpy(hpt["T_out"]))
 
 
-def low_pressure_turbine(p, gas: GasProperties, lp_speed, p_5, T_5, p_6) -> dict:
-    """The LPT (one stage) between stations 5 and 6, as :func:`high_pressure_turbine`;
-    ``T_exit`` is ``T_6 = T_7`` (no temperature drop across the PTS, seed sec. 3.6)."""
+def low_pressure_turbine(p, gas, lp_speed, p_5, T_5, p_6) -> dict:
+    """The LPT (one stage) between stations 5 and 6 on the station-5 ``gas``, as
+    :func:`high_pressure_turbine`; ``T_exit`` is ``T_6 = T_7`` (no temperature drop
+    across the PTS, seed sec. 3.6)."""
     lpt = turbine(p.lpt_flow_capacity, lp_speed, p_5, T_5, p_6, mean_radius=p.lpt_mean_radius,
                   peak_efficiency=p.lpt_peak_efficiency,
                   design_velocity_ratio=p.lpt_design_velocity_ratio, stages=1.0,
-                  gas=gas.products, smoothing=p.turbine_flow_smoothing)
-    return dict(lpt, T_exit=guarded_temperature(lpt["T_out"]))
+                  gas=gas, smoothing=p.turbine_flow_smoothing)
+    return dict(lpt, T_exit=guarded_temperature(lpt["T_out"]), h_exit=gas.enthalpy(lpt["T_out"]))
 
 
-def power_turbine_and_stator(p, gas: GasProperties, pt_speed, p_6, T_6, p_8,
-                             pts_angle) -> dict:
-    """The power turbine (``pt_stages`` stages) behind the variable PTS: the stagger
-    change scales the flow capacity (:func:`~plants.engine.turbine.stator_area_factor`)
-    and costs efficiency quadratically. Returns the turbine result plus ``T_exit``
-    (guarded ``T_8``)."""
+def power_turbine_and_stator(p, gas, pt_speed, p_6, T_6, p_8, pts_angle) -> dict:
+    """The power turbine (``pt_stages`` stages) behind the variable PTS, on the
+    station-6 ``gas``: the stagger change scales the flow capacity
+    (:func:`~plants.engine.turbine.stator_area_factor`) and costs efficiency
+    quadratically. Returns the turbine result plus ``T_exit`` (guarded ``T_8``) and
+    ``h_exit`` [J/kg]."""
     pts_factor = stator_area_factor(p.pts_exit_angle, pts_angle)
     pt_eta = p.pt_peak_efficiency * (1.0 - p.pts_efficiency_penalty * pts_angle**2)
     pt = turbine(p.pt_flow_capacity * pts_factor, pt_speed, p_6, T_6, p_8,
                  mean_radius=p.pt_mean_radius, peak_efficiency=pt_eta,
                  design_velocity_ratio=p.pt_design_velocity_ratio, stages=p.pt_stages,
-                 gas=gas.products, smoothing=p.turbine_flow_smoothing)
-    return dict(pt, T_exit=guarded_temperature(pt["T_out"]))
+                 gas=gas, smoothing=p.turbine_flow_smoothing)
+    return dict(pt, T_exit=guarded_temperature(pt["T_out"]), h_exit=gas.enthalpy(pt["T_out"]))
 
 
 def recuperator_and_exhaust(p, gas: GasProperties, hpc_flow, T_2, T_8, p_8,
                             ambient_pressure) -> dict:
     """Recuperator (seed eqs 34-35) and the exhaust flow through its hot side (eq 30).
 
-    ``T_2``, ``T_8``, ``p_8`` and ``ambient_pressure`` are the guarded values.
+    ``T_2``, ``T_8``, ``p_8`` and ``ambient_pressure`` are the guarded values; the hot
+    side's gas is that of the station-8 volume (``gas.pt_exit``).
 
     Returns
     -------
     dict
-        ``T_3`` (cold exit) and ``T_3_guarded`` [K], ``heat_flow`` [W],
-        ``exhaust_flow`` [kg/s], ``T_9`` (exhaust) [K].
+        ``T_3`` (cold exit) [K] and ``h_3``, the air's sensible enthalpy there [J/kg],
+        ``heat_flow`` [W], ``exhaust_flow`` [kg/s], ``T_9`` (exhaust) [K].
     """
     t_3 = recuperator_cold_outlet_temperature(p.recuperator_effectiveness, gas.air, T_2, T_8)
     q_rc = recuperator_heat_flow(p.recuperator_effectiveness, hpc_flow, gas.air, T_2, T_8)
-    m_exh = resistance_flow(p.exhaust_area, stagnation_density(p_8, T_8, gas.R_gas), p_8,
+    m_exh = resistance_flow(p.exhaust_area, stagnation_density(p_8, T_8, gas.pt_exit.R), p_8,
                             ambient_pressure, p.flow_transition_pressure)
     t_9 = recuperator_hot_outlet_temperature(T_8, q_rc, smooth_floor(m_exh, 0.05, 0.01),
-                                             gas.products)
-    return {"T_3": t_3, "T_3_guarded": guarded_temperature(t_3), "heat_flow": q_rc,
+                                             gas.pt_exit)
+    return {"T_3": t_3, "h_3": gas.air.enthalpy(t_3), "heat_flow": q_rc,
             "exhaust_flow": m_exh, "T_9": t_9}
 
 
-def combustor(b: ModelBuilder, gas: GasProperties, fuel_flow, p_3, T_3, p_4, T_4,
+def combustor(b: ModelBuilder, gas: GasProperties, fuel_flow, p_3, T_3, p_4, T_4, far_4,
               hpt_flow) -> dict:
     """The combustor (seed eqs 16-19): air through the liner, heat release and the gas
-    state (sets ``d combustor_pressure/dt`` and ``d turbine_inlet_temperature/dt``).
-    ``p_3``, ``p_4``, ``T_4`` are the guarded values; ``T_3``, the air's inlet
-    temperature, is guarded only where it sets the liner's inlet density.
+    state (sets the rates of ``combustor_pressure``, ``turbine_inlet_temperature`` and
+    ``combustor_products_fuel_air_ratio``). ``p_3``, ``p_4``, ``T_4`` are the guarded
+    values; ``T_3``, the station-3 volume's gas temperature (the liner air's), is guarded
+    only where it sets the liner's inlet density; ``far_4`` the composition state.
 
     Returns
     -------
@@ -704,14 +731,18 @@ def combustor(b: ModelBuilder, gas: GasProperties, fuel_flow, p_3, T_3, p_4, T_4
                                p.flameout_fuel_air_ratio, p.flameout_band)
     # dissociation at the gas state: the composition's equivalence ratio (>= 0, capped
     # at stoichiometric by the gas model)
-    held_back = dissociation_fraction(T_4, gas.products.far / STOICHIOMETRIC_FUEL_AIR_RATIO,
+    held_back = dissociation_fraction(T_4, gas.combustor.far / STOICHIOMETRIC_FUEL_AIR_RATIO,
                                       p_4)
     heat = burning * (1.0 - held_back) * heat_release(burnt, p.fuel_heating_value,
                                                       p.combustion_efficiency)
-    dp4, dt4 = combustor_rates(p_4, T_4, p.combustor_volume, gas.products, m_liner,
-                               gas.air.enthalpy(T_3), fuel_flow, heat, hpt_flow)
+    # the unburnt fuel of a flamed-out combustor joins the gas as air (products
+    # fraction = the burning fraction): the unfired gas is air again
+    dp4, dt4, df4 = combustor_rates(p_4, T_4, p.combustor_volume, gas.combustor, m_liner,
+                                    gas.air.enthalpy(T_3), fuel_flow, heat, hpt_flow,
+                                    far=far_4, products_fraction=burning)
     b.set_rhs("combustor_pressure", dp4)
     b.set_rhs("turbine_inlet_temperature", dt4)
+    b.set_rhs("combustor_products_fuel_air_ratio", df4)
     return {"liner_flow": m_liner, "heat_release": heat, "burning": burning}
 
 
@@ -752,27 +783,42 @@ def spools(b: ModelBuilder, lp_speed, hp_speed, pt_speed, lpc, hpc, hpt, lpt, pt
                                              gear["pt_load_torque"], p.pt_friction, pt_speed))
 
 
-def plenums(b: ModelBuilder, gas: GasProperties, lpc_flow, hpc_flow, T_x, rec, comb, hpt,
-            lpt, pt) -> None:
-    """The plenum volumes between the components: mass in minus mass out at the
-    plenum's temperature (:func:`~plants.engine.volume.plenum_pressure_rate`); sets the
-    rates of the pressures at stations x, 3, 5, 6 and 8."""
+def plenums(b: ModelBuilder, gas: GasProperties, volumes: dict, lpc_flow, hpc_flow, lpc,
+            rec, comb, hpt, lpt, pt) -> None:
+    """The plenum volumes between the components, each a well-stirred gas volume
+    (:func:`~plants.engine.volume.gas_volume_rates`: mass, energy and, for the
+    products, composition), fed by the component upstream at its exit state and emptied
+    at the volume's own state into the component downstream; sets the rates of the
+    pressures, temperatures and fuel-air ratios at stations x, 3, 5, 6 and 8.
+    ``volumes`` maps the station to its ``(p, T, far)`` states (``far`` None: air)."""
     p = b.p
-    b.set_rhs("lpc_delivery_pressure", plenum_pressure_rate(
-        gas.R, T_x, p.interstage_volume, lpc_flow, hpc_flow,
-        gas.air.heat_capacity_ratio(T_x)))
-    b.set_rhs("combustor_inlet_pressure", plenum_pressure_rate(
-        gas.R, rec["T_3_guarded"], p.recuperator_cold_volume, hpc_flow, comb["liner_flow"],
-        gas.air.heat_capacity_ratio(rec["T_3_guarded"])))
-    b.set_rhs("hpt_exit_pressure", plenum_pressure_rate(
-        gas.R_gas, hpt["T_exit"], p.hpt_exit_volume, hpt["flow"], lpt["flow"],
-        gas.products.heat_capacity_ratio(hpt["T_exit"])))
-    b.set_rhs("lpt_exit_pressure", plenum_pressure_rate(
-        gas.R_gas, lpt["T_exit"], p.lpt_exit_volume, lpt["flow"], pt["flow"],
-        gas.products.heat_capacity_ratio(lpt["T_exit"])))
-    b.set_rhs("pt_exit_pressure", plenum_pressure_rate(
-        gas.R_gas, pt["T_exit"], p.exhaust_volume, pt["flow"], rec["exhaust_flow"],
-        gas.products.heat_capacity_ratio(pt["T_exit"])))
+    y = {k: burnt_mass_fraction(f) for k, f in zip("4568", gas.fars)}
+    feeds = {  # station: (volume, gas, inflow (mdot, h, y), outflow)
+        "x": (p.interstage_volume, gas.air,
+              (lpc_flow, gas.air.enthalpy(lpc["T_out"]), 0.0), hpc_flow),
+        "3": (p.recuperator_cold_volume, gas.air, (hpc_flow, rec["h_3"], 0.0),
+              comb["liner_flow"]),
+        "5": (p.hpt_exit_volume, gas.hpt_exit, (hpt["flow"], hpt["h_exit"], y["4"]),
+              lpt["flow"]),
+        "6": (p.lpt_exit_volume, gas.lpt_exit, (lpt["flow"], lpt["h_exit"], y["5"]),
+              pt["flow"]),
+        "8": (p.exhaust_volume, gas.pt_exit, (pt["flow"], pt["h_exit"], y["6"]),
+              rec["exhaust_flow"]),
+    }
+    names = {"x": ("lpc_delivery_pressure", "lpc_delivery_temperature", None),
+             "3": ("combustor_inlet_pressure", "combustor_inlet_temperature", None),
+             "5": ("hpt_exit_pressure", "hpt_exit_temperature", "hpt_exit_fuel_air_ratio"),
+             "6": ("lpt_exit_pressure", "lpt_exit_temperature", "lpt_exit_fuel_air_ratio"),
+             "8": ("pt_exit_pressure", "pt_exit_temperature", "pt_exit_fuel_air_ratio")}
+    for station, (volume, gas_v, inflow, outflow) in feeds.items():
+        pressure, temperature, far = volumes[station]
+        dp, dT, df = gas_volume_rates(guarded_pressure(pressure), temperature, volume, gas_v,
+                                      [inflow], outflow, far=far)
+        p_name, t_name, f_name = names[station]
+        b.set_rhs(p_name, dp)
+        b.set_rhs(t_name, dT)
+        if f_name is not None:
+            b.set_rhs(f_name, df)
 
 
 def range_flag(margin, width):
@@ -828,7 +874,7 @@ def engine_output_rows(p, gas: GasProperties, speeds, flows, stations: dict, fue
                  + friction_torque(p.hp_friction, w_hp) * w_hp
                  + friction_torque(p.pt_friction, w_pt) * w_pt
                  + gearbox_loss(out_torque, w_pt, p.gear_ratio, p.gearbox_efficiency))
-    exhaust_rise = (rec["exhaust_flow"] * gas.products.enthalpy(rec["T_9"])
+    exhaust_rise = (rec["exhaust_flow"] * gas.pt_exit.enthalpy(rec["T_9"])
                     - m_lpc * gas.air.enthalpy(inlet["T_1"]))
     collapse = 4.0 * p.reverse_flow_cutoff
     kw = "kW"

@@ -1,14 +1,15 @@
 """Combustion chamber: heat release and the energy and mass of its gas (seed eqs 16-19).
 
 The seed's eq 17 is the steady energy balance. Here the chamber is a volume with
-pressure and temperature states (mass and energy conservation), whose steady state is
-eq 17 and whose temperature (TIT) follows a fuel step within its residence time of a few
-milliseconds.
+pressure, temperature and composition states (mass, energy and burnt-fuel conservation),
+whose steady state is eq 17 and whose temperature (TIT) follows a fuel step within its
+residence time of a few milliseconds.
 """
 
 import casadi as ca
 
 from .thermo import smooth_ceiling
+from .volume import gas_volume_rates
 
 __all__ = ["heat_release", "burnt_fuel_flow", "combustor_rates", "burning_fraction",
            "dissociation_fraction", "DISSOCIATION_LAW"]
@@ -60,43 +61,40 @@ def burnt_fuel_flow(fuel_flow, air_flow, stoichiometric_ratio, smoothing=1e-4):
 
 
 def combustor_rates(p, T, volume, gas, air_flow, air_enthalpy, fuel_flow, heat,
-                    gas_flow_out):
-    """Pressure and temperature rates of the combustor gas [Pa/s, K/s].
+                    gas_flow_out, far=None, products_fraction=1.0):
+    """Pressure, temperature and composition rates of the combustor gas [Pa/s, K/s, 1/s].
 
     Notes
     -----
-    Mass and energy of a well-stirred volume of combustion gas ``gas`` (the products at
-    the combustor's fuel-air ratio: ``h(T)``, ``c_p(T)``, ``R``; internal energy ``e = h
-    - R T``, ``c_v = c_p - R``, ``m = p V / (R T)``)::
+    The combustor is a well-stirred gas volume
+    (:func:`~plants.engine.volume.gas_volume_rates`) of combustion gas ``gas`` at fuel-air
+    ratio ``far``, fed by the liner air (``y = 0``) and the fuel, of which the fraction
+    ``products_fraction`` (the burning flame) forms products::
 
-        dm/dt = mdot_3 + mdot_f - mdot_4
-        dE/dt = mdot_3 h_a(T_3) + eta_cc mdot_f H_u - mdot_4 h(T_4)       (E = m e(T))
-        dT/dt = (dE/dt - e dm/dt) / (m c_v)
-        dp/dt = R / V (T dm/dt + m dT/dt)
+        dm/dt     = mdot_3 + mdot_f - mdot_4
+        d(m y)/dt = products_fraction mdot_f - mdot_4 y
+        dE/dt     = mdot_3 h_a(T_3) + eta_cc mdot_f H_u - mdot_4 h(T_4)       (E = m e(T, f))
 
     the fuel entering at the reference temperature of the sensible enthalpies (298.15 K,
     where the lower heating value ``H_u`` is defined). At steady state ``(mdot_3 +
     mdot_f) h(T_4) = mdot_3 h_a(T_3) + eta_cc mdot_f H_u``: the seed's eq 17 with the
-    enthalpies of air and products.
+    enthalpies of air and products, and ``f = mdot_f / mdot_3`` while the flame burns.
 
     Parameters
     ----------
     air_enthalpy : SX
         ``h_a(T_3)`` [J/kg], the sensible enthalpy of the liner air.
+    far : SX or None
+        The gas's fuel-air ratio state (None: fixed composition, no composition rate).
 
     Returns
     -------
     tuple
-        ``(dp/dt, dT/dt)``.
+        ``(dp/dt, dT/dt, df/dt)``.
     """
-    R = gas.R
-    h = gas.enthalpy(T)
-    cv = gas.specific_heat(T) - R
-    mass = p * volume / (R * T)
-    dmdt = air_flow + fuel_flow - gas_flow_out
-    dEdt = air_flow * air_enthalpy + heat - gas_flow_out * h
-    dTdt = (dEdt - (h - R * T) * dmdt) / (mass * cv)
-    return R / volume * (T * dmdt + mass * dTdt), dTdt
+    return gas_volume_rates(p, T, volume, gas,
+                            [(air_flow, air_enthalpy, 0.0), (fuel_flow, 0.0, products_fraction)],
+                            gas_flow_out, heat=heat, far=far)
 
 
 def burning_fraction(fuel_flow, air_flow, flameout_fuel_air_ratio, band):

@@ -46,6 +46,8 @@ __all__ = [
     "temperature_from_enthalpy",
     "isentropic_pressure_ratio",
     "complete_combustion_temperature",
+    "internal_energy_composition_slopes",
+    "burnt_mass_fraction",
 ]
 
 
@@ -392,6 +394,43 @@ class PerfectGas:
 
 #: Dry air, the gas of the intake and compressors.
 AIR = SemiPerfectGas(0.0)
+
+
+def burnt_mass_fraction(far):
+    """Mass fraction of the burnt fuel in a gas of fuel-air ratio ``far``, ``y = f / (1 +
+    f)`` [-]: the conserved quantity of the composition (mixing is linear in ``y``, and so
+    are ``c_p``, ``R``, ``h`` of :class:`SemiPerfectGas`)."""
+    return far / (1.0 + far)
+
+
+_COMPOSITION_SLOPES = []
+
+
+def internal_energy_composition_slopes(T, far):
+    """``(de/df, dR/df)`` of :class:`SemiPerfectGas` ``(far)`` at fixed ``T``: the change
+    of the specific internal energy ``e = h - R T`` [J/kg] and of the gas constant
+    [J/(kg K)] with the fuel-air ratio (per unit ``f``, through the composition's smooth
+    floor and stoichiometric cap).
+
+    Notes
+    -----
+    With ``c_p = (A + f B)/(1 + f)`` (Walsh & Fletcher form), ``de/df = (e_B - e_A) / (1 +
+    f)^2`` inside the range of the cap; written here as the exact derivative of the same
+    expressions (one CasADi function, evaluated on floats or inlined on SX), so a volume's
+    energy balance (:func:`plants.engine.volume.gas_volume_rates`) differentiates exactly
+    the ``e(T, f)`` it stores.
+    """
+    if not _COMPOSITION_SLOPES:
+        Ts, fs = ca.SX.sym("T"), ca.SX.sym("f")
+        gas = SemiPerfectGas(fs)
+        e = gas.enthalpy(Ts) - gas.R * Ts
+        _COMPOSITION_SLOPES.append(ca.Function(
+            "internal_energy_composition_slopes", [Ts, fs],
+            [ca.jacobian(e, fs), ca.jacobian(gas.R, fs)]))
+    de_df, dR_df = _COMPOSITION_SLOPES[0](T, far)
+    if isinstance(T, (int, float)) and isinstance(far, (int, float)):
+        return float(de_df), float(dR_df)
+    return de_df, dR_df
 
 
 def gas_model(gas=None, cp=None, gamma=None):
