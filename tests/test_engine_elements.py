@@ -27,7 +27,7 @@ from plants.engine.thermo import (
     smooth_floor,
 )
 from plants.engine.turbine import stator_area_factor, turbine, turbine_flow
-from plants.engine.volume import plenum_pressure_rate
+from plants.engine.volume import gas_volume_rates
 from plants.vanes import intake_air_flow
 
 CP, GAMMA = 1005.0, 1.4
@@ -200,12 +200,12 @@ def test_combustor_steady_state_is_eq17():
     ma, mf, T3, t0 = 3.7, 0.08, 800.0, 298.15
     T4 = t0 + (ma * cp * (T3 - t0) + eta * mf * H) / ((ma + mf) * cpg)
     gas = PerfectGas(cpg, gg)
-    dp, dT = combustor_rates(1.35e6, T4, 0.012, gas, ma, cp * (T3 - t0), mf,
-                             heat_release(mf, H, eta), ma + mf)
+    dp, dT, _ = combustor_rates(1.35e6, T4, 0.012, gas, ma, cp * (T3 - t0), mf,
+                                heat_release(mf, H, eta), ma + mf)
     assert abs(dp) < 1e-6 and abs(dT) < 1e-9
     # more fuel heats the gas
-    _, dT2 = combustor_rates(1.35e6, T4, 0.012, gas, ma, cp * (T3 - t0), 1.1 * mf,
-                             heat_release(1.1 * mf, H, eta), ma + mf)
+    _, dT2, _ = combustor_rates(1.35e6, T4, 0.012, gas, ma, cp * (T3 - t0), 1.1 * mf,
+                                heat_release(1.1 * mf, H, eta), ma + mf)
     assert dT2 > 0
 
 
@@ -215,7 +215,7 @@ def test_combustor_conserves_mass_and_energy_with_variable_cp():
     gas = SemiPerfectGas(0.021)
     V, p, T = 0.012, 1.35e6, 1400.0
     ma, h3, mf, q, mout = 3.7, float(AIR.enthalpy(800.0)), 0.08, 3.3e6, 3.6
-    dp, dT = (float(v) for v in combustor_rates(p, T, V, gas, ma, h3, mf, q, mout))
+    dp, dT, _ = (float(v) for v in combustor_rates(p, T, V, gas, ma, h3, mf, q, mout))
     R = float(gas.R)
 
     def mass(p_, T_):
@@ -249,8 +249,6 @@ def test_recuperator_conserves_energy():
 
 
 def test_losses_volume_shaft_gearbox():
-    assert plenum_pressure_rate(287.0, 400.0, 0.01, 2.0, 1.5, 1.4) == pytest.approx(
-        1.4 * 287 * 400 / 0.01 * 0.5)
     assert duct_flow_rate(0.1, 2e5, 1.9e5) == pytest.approx(1e3)
     m = resistance_flow(0.01, 5.0, 1.1e6, 1e6, 200.0)
     assert m == pytest.approx(0.01 * math.sqrt(2 * 5.0 * 1e5), rel=1e-5)
@@ -260,3 +258,47 @@ def test_losses_volume_shaft_gearbox():
     assert turbine_side_torque(3560.0, 7.5, 0.98) == pytest.approx(3560 / 7.35)
     assert gearbox_loss(3560.0, 2356.0, 7.5, 0.98) == pytest.approx(
         3560 * 2356 / 7.5 * (1 / 0.98 - 1))
+
+
+# --- the gas volume's energy and composition balance (plants.engine.volume) -------------
+def test_gas_volume_conserves_mass_energy_and_burnt_fuel():
+    # d(m), d(m y), d(m e) from the rates (central differences of the stored quantities
+    # along p, T, f, each written here from the gas model) equal the flows: two inflows
+    # of other compositions and temperatures, heat, one outflow at the volume's state
+    from plants.engine.thermo import burnt_mass_fraction
+    V, p, T, f = 0.006, 3.1e5, 1050.0, 0.018
+    inflows = [(4.4, float(SemiPerfectGas(0.021).enthalpy(1120.0)), burnt_mass_fraction(0.021)),
+               (0.3, float(AIR.enthalpy(500.0)), 0.0)]
+    mout, q = 4.5, 2e4
+    dp, dT, df = (float(v) for v in gas_volume_rates(p, T, V, SemiPerfectGas(f), inflows,
+                                                     mout, heat=q, far=f))
+
+    def stored(p_, T_, f_):
+        g = SemiPerfectGas(f_)
+        R = float(g.R)
+        m = p_ * V / (R * T_)
+        return m, m * burnt_mass_fraction(f_), m * (float(g.enthalpy(T_)) - R * T_)
+
+    dt = 1e-7
+    hi = stored(p + dp * dt, T + dT * dt, f + df * dt)
+    lo = stored(p - dp * dt, T - dT * dt, f - df * dt)
+    dm, dmy, dU = ((a - b) / (2 * dt) for a, b in zip(hi, lo))
+    assert dm == pytest.approx(4.7 - mout, rel=1e-6)
+    assert dmy == pytest.approx(4.4 * burnt_mass_fraction(0.021)
+                                - mout * burnt_mass_fraction(f), rel=1e-6)
+    assert dU == pytest.approx(sum(m * h for m, h, _ in inflows) + q
+                               - mout * float(SemiPerfectGas(f).enthalpy(T)), rel=1e-6)
+
+
+def test_gas_volume_rests_at_the_state_of_its_inflow():
+    # one inflow, in = out: the gas at the inflow's temperature and composition is at
+    # rest (air: fixed composition, no composition rate)
+    from plants.engine.thermo import burnt_mass_fraction
+    g = SemiPerfectGas(0.02)
+    rates = gas_volume_rates(5.5e5, 1230.0, 0.004, g, [(4.4, float(g.enthalpy(1230.0)),
+                                                        burnt_mass_fraction(0.02))], 4.4,
+                             far=0.02)
+    assert all(abs(float(r)) < 1e-6 for r in rates)
+    dp, dT, df = gas_volume_rates(3.6e5, 450.0, 0.005, AIR,
+                                  [(4.3, float(AIR.enthalpy(460.0)), 0.0)], 4.3)
+    assert float(dT) > 0 and float(dp) > 0 and df == 0.0

@@ -231,7 +231,7 @@ def test_percent_of_rated_and_initial_file(tmp_path, capsys):
     code, out, _ = run(["linearize", "--plant", "engine", "--at", "pt_speed=100 %", "--at",
                         "shaft_power=40 %", "--free", "fuel_flow", "--free", "load_torque",
                         "--initial", str(path)], capsys)
-    assert code == 0 and "12 states" in out
+    assert code == 0 and "21 states" in out
 
 
 def test_design_starts_the_engine_trim_from_an_initial_point(tmp_path, capsys):
