@@ -27,7 +27,7 @@ def y(ts, r, name):
 
 
 def test_one_graph_with_prefixed_parts(ts):
-    assert ts.nstates == 12 + 15 + 10 + 10 + 1
+    assert ts.nstates == 21 + 15 + 10 + 10 + 1  # engine, FCU, IGV and PTS EHSAs, manifold
     assert ts.input_names == ["fuel_current", "igv_current", "pts_current", "load_torque",
                               "ambient_pressure", "ambient_temperature", "load_demand"]
     for name in ("engine_hp_speed", "fcu_metering_valve_position", "igv_piston_position",
