@@ -35,12 +35,14 @@ def _engine_points(engine):
 def test_hpc_efficiency_output_is_eq8_of_the_hpc_temperatures_and_pressure_ratio(engine):
     # eq 8 solved for eta from the outputs alone, with variable c_p:
     # eta = (h(T_is) - h(T_x)) / (h(T_2) - h(T_x)) (W = h(T_2) - h(T_x), stage stacking);
-    # the guarded temperatures in the plant differ from the outputs by < 1e-3 K, hence
-    # rel=1e-4.
+    # the HPC draws its air from the station-x volume, so T_x is that volume's gas
+    # temperature (a state; the output Tx is the LPC exit, equal at steady state); the
+    # guarded temperatures in the plant differ from these by < 1e-3 K, hence rel=1e-4.
     for x in _engine_points(engine):
         y = engine.output(x)
         val = {k: y[engine.output_index(k)] for k in
-               ("Tx", "T2", "hpc_pressure_ratio", "hpc_efficiency")}
+               ("T2", "hpc_pressure_ratio", "hpc_efficiency")}
+        val["Tx"] = x[engine.state_index("lpc_delivery_temperature")]
         expected = isentropic_efficiency_from_stations(val["Tx"], val["T2"],
                                                        val["hpc_pressure_ratio"])
         assert 0.0 < expected < 1.0
