@@ -97,7 +97,7 @@ def _hot_fuel_engine():
     tests need, now that a fuel cut no longer leaves the domain; twice the flow stays below
     it since the engine's heat release is equilibrium-limited, issue 13: 2966 K; the
     crossing-time test uses four times, where TIT crosses steeply enough to locate the
-    crossing to 1e-6 of its time)."""
+    crossing to 1e-5 of its time)."""
     return plants.load("engine").with_params({"fuel_heating_value": "80 MJ/kg"})
 
 
@@ -114,8 +114,10 @@ def test_a_fuel_surge_stops_where_tit_crosses_its_bound():
     text = str(err)
     assert "turbine_inlet_temperature <= 3000 K" in text and f"t = {err.time:.6g} s" in text
     # the crossing is where it is said to be: just before it the run is inside the domain,
-    # a little after it fails again
-    before = engine.simulate(np.linspace(0.0, err.time * (1 - 1e-6), 501), inputs=fuel,
+    # a little after it fails again ("just before": 1e-5 of the time, the integration
+    # tolerance: another output grid moves the trajectory by rtol 1e-6 of TIT, 3e-3 K,
+    # which at TIT's 1e5 K/s through 3000 K is 3e-8 s, 4e-6 of the crossing time)
+    before = engine.simulate(np.linspace(0.0, err.time * (1 - 1e-5), 501), inputs=fuel,
                              x0=start)
     assert _inside_domain(engine, before) and np.all(np.isfinite(before.outputs))
     assert before.states[engine.state_index("turbine_inlet_temperature"), -1] > 2990.0
