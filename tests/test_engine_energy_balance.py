@@ -119,8 +119,8 @@ def test_transient_first_law_closes_to_1e5(engine, design, factor):
     assert abs(stored) > 1e-3 * fuel_energy
     # Every gas volume carries its energy (temperature state) and the products their
     # composition (fuel-air ratio states), so the stored energy m e(T, f) is exactly what
-    # the flows deliver: measured -1.7e-7 (fuel +10 %) and -2.2e-7 (-15 %), the steady
-    # smoothing bias of the neighbouring operating points (-1.9e-7 at design, -2.3e-7 at
+    # the flows deliver: measured -3.1e-6 (fuel +10 %) and -3.7e-6 (-15 %), the steady
+    # smoothing bias of the neighbouring operating points (-3.3e-6 at design, -3.7e-6 at
     # 80 %), not the transient (docs/plants/engine.md, Energy balance in transients).
     # With pressure-only plenums and a quasi-static composition it was -6.4e-5 and 1.1e-4.
     assert abs(flow_in - stored) < 1e-5 * fuel_energy
