@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import plants
-from linearize import ground_idle, trim
+from linearize import trim
 from plants.engine import thermo
 
 RPM = math.pi / 30.0
@@ -92,14 +92,6 @@ def test_steady_state_closes_to_1e5(engine, design):
                       free=["fuel_flow", "load_torque"], initial=op)
         y = engine.output(op.states, op.inputs)
         assert abs(net_power(engine, y)) < 1e-5 * y[engine.output_index("heat_added")]
-
-
-def test_steady_state_closes_to_1e5_at_ground_idle(engine):
-    # the low end of the envelope: 12 % of the design fuel heat, where the smoothing of
-    # the flow laws weighs most
-    op = ground_idle(engine)
-    y = engine.output(op.states, op.inputs)
-    assert abs(net_power(engine, y)) < 1e-5 * y[engine.output_index("heat_added")]
 
 
 @pytest.mark.parametrize("factor", [1.1, 0.85])

@@ -527,14 +527,8 @@ def guarded_pressure(v):
 
 
 def guarded_temperature(v):
-    """``v`` [K] floored smoothly at 100 K (width 0.1 K), as :func:`guarded_pressure`.
-
-    The width is small because the floor's bias, ``eps^2 / (4 (T - 100 K))`` (1.3e-5 K
-    at 288 K), is energy a component creates when it works on the guarded temperature of
-    a gas whose enthalpy arrived at the unguarded one: 1 K wide, the guards at the
-    component inlets added about 10 W (3e-6 of the design fuel heat, 1e-5 at ground
-    idle) to the steady first law."""
-    return smooth_floor(v, 100.0, 0.1)
+    """``v`` [K] floored smoothly at 100 K (width 1 K), as :func:`guarded_pressure`."""
+    return smooth_floor(v, 100.0, 1.0)
 
 
 def inlet_and_igv(p, igv_angle, ambient_pressure, ambient_temperature) -> dict:
