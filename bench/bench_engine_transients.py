@@ -1,5 +1,5 @@
 """Benchmark: the 20 s idle -> maximum -> idle manoeuvre on the coupled turboshaft under
-the sampled ECU (validation.engine_transients): engine + FCU + IGV/PTS EHSAs (48 states)
+the sampled ECU (validation.engine_transients): engine + FCU + IGV/PTS EHSAs (57 states)
 and three LVDT filters integrated by CVODES between the 1 ms ECU samples, the FCU, IGV
 and PTS position laws and the governor/limiter selection every sample, one CasADi
 ``mapaccum`` for the run. Prints the wall time and the real-time factor (simulated time /

@@ -607,7 +607,7 @@ def coupled_governor_loop(fuel_current: float | None = None, *, plant=None,
 
     1. Trim the coupled plant with the IGV and PTS pistons held at their nominal strokes
        (their currents free) and the PT speed at nominal (the load torque free) at
-       ``fuel_current`` (default nominal) and linearize it exactly (48 states): inputs
+       ``fuel_current`` (default nominal) and linearize it exactly (57 states): inputs
        FCU, IGV and PTS currents and the load torque.
     2. Tune the FCU metering-valve loop and both EHSA loops on their channels of the
        coupled model (default specs; the EHSAs' load-force spec is dropped, the coupled

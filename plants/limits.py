@@ -22,7 +22,7 @@ laptop or a CI runner spares one command) and from measured costs:
 - **Static sweeps.** Each point is a trim (a Newton solve, about a millisecond) and a row
   of outputs; :data:`MAX_SWEEP_POINTS` = 100,000 points is minutes of work and a few MB.
 - **Model sets and schedules.** Each grid point holds a trimmed operating point and a
-  linear model (dense A, B, C, D: for the 48-state turboshaft about 80 kB with
+  linear model (dense A, B, C, D: for the 57-state turboshaft about 110 kB with
   python-control's overhead), and takes tens of milliseconds:
   :data:`MAX_GRID_POINTS` = 10,000 points is under 1 GB and under an hour.
 - **Delay states.** An ECU computation delay of N samples adds N states to the sampled

@@ -5,7 +5,7 @@ The closed-loop engine (:func:`closed_loop_engine`) is a connection
 whose parameters are the engine's (symbolic, as in the engine's graph) and whose
 controller and actuator numbers are constants:
 
-- the nonlinear engine plant (12 states, ``plants.load("engine")``: its ``f`` and ``h``
+- the nonlinear engine plant (21 states, ``plants.load("engine")``: its ``f`` and ``h``
   with the inputs substituted);
 - the FCU loop as the governor sees it, :func:`design.fuel_actuator` (a first-order lag
   at the FCU loop's bandwidth, the same model the governor was tuned on);

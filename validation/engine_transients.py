@@ -1,7 +1,7 @@
 """Engine transients on the nonlinear coupled plant under the sampled ECU.
 
 The plant is the coupled turboshaft (``plants.load("turboshaft")``: engine + FCU + IGV
-and PTS EHSAs, 48 states) with the three LVDT demodulation filters
+and PTS EHSAs, 57 states) with the three LVDT demodulation filters
 (:func:`validation.closed_loop.lvdt_filter`) on its LVDT signals. The ECU runs every
 sample (1 ms, the loops' ECU):
 
@@ -1106,7 +1106,7 @@ def manoeuvre_section(model: CoupledEngineEcu, manoeuvre: str, days, *,
     rated_demands = ", ".join(f"{r['day']}: {model.maximum(DAYS[r['day']]).load_demand:.3g}"
                               for r in results)
     text = (f"{title[0].upper() + title[1:]} on the coupled turboshaft (engine + FCU + IGV "
-            f"and PTS EHSAs, 48 states) under the sampled ECU: FCU, IGV and PTS position "
+            f"and PTS EHSAs, 57 states) under the sampled ECU: FCU, IGV and PTS position "
             f"laws from the shipped gain schedules, the governor/limiter selection every "
             f"1 ms, LVDT filters, one-sample delay. From the closed loop's trimmed steady "
             f"state at PT speed reference {start_t.pt_speed_reference / RPM:.0f} rpm and "
