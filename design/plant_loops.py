@@ -22,7 +22,7 @@ import math
 from collections.abc import Mapping
 
 from linearize import linearize, model_set, trim
-from plants.units import from_si, parse_typed_value, parse_value_list
+from plants.units import display_unit, from_si, parse_typed_value, parse_value_list
 
 from .ecu import Ecu, Lvdt
 from .errors import DesignError
@@ -158,6 +158,12 @@ def build_loop(name: str, point: Mapping | None = None, **kw) -> FeedbackLoop:
     return definition_loop(d, point, **kw)
 
 
+#: SI units of operating-point values that are neither a loop's scheduling variables nor
+#: signals of its plant (the governor's points and schedules over power); they are shown
+#: in the display-unit policy's unit (plants.units.DISPLAY_UNITS)
+POINT_UNITS = {"power": "W"}
+
+
 def describe_point(loop: FeedbackLoop) -> str:
     """A loop's operating point in display units (``supply_pressure 37 bar, ...``): each
     value in its scheduling variable's or plant signal's display unit."""
@@ -180,10 +186,13 @@ def describe_point(loop: FeedbackLoop) -> str:
                                          + plant.output_names):
             sig = plant.signal(k)
             si, disp = sig.unit, sig.display_unit
+        elif k in POINT_UNITS:
+            si = POINT_UNITS[k]
+            disp = display_unit(si)
         if si and disp:
-            parts.append(f"{k} {from_si(float(v), si, disp):.4g} {disp}")
+            parts.append(f"{k} {from_si(float(v), si, disp):.6g} {disp}")
         else:
-            parts.append(f"{k} {float(v):.4g}")
+            parts.append(f"{k} {float(v):.6g}")
     return ", ".join(parts)
 
 

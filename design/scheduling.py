@@ -28,13 +28,13 @@ import casadi as ca
 import numpy as np
 from scipy.interpolate import RegularGridInterpolator
 
-from plants.units import from_si
+from plants.units import display_unit, from_si
 
 from .blocks import ControllerBlock
 from .controllers import STRUCTURES, Controller
 from .ecu_law import ScheduledEcuLaw
 from .errors import DesignError
-from .plant_loops import loops_from_model_set
+from .plant_loops import POINT_UNITS, loops_from_model_set
 from .registry import default_spec, loop_definition, loop_names
 from .serialize import ARTIFACT_FORMAT, clean
 from .specs import LoopSpec, parse_spec
@@ -373,9 +373,6 @@ def schedule(loop: str, grid: Mapping[str, Sequence[float]], spec: LoopSpec | No
                                 smoothness_limit, maxiter)
 
 
-#: display units of schedule axes that are not a loop's scheduling variables (the
-#: governor's schedules over power)
-_DISPLAY = {"power": ("kW", 1e-3)}
 
 
 def _axis_display(loop: str, variable: str, missing: str) -> tuple[str, float]:
@@ -386,7 +383,10 @@ def _axis_display(loop: str, variable: str, missing: str) -> tuple[str, float]:
             if v.display_unit:
                 return v.display_unit, _display_factor(v.unit, v.display_unit)
             return missing, 1.0
-    return _DISPLAY.get(variable, (missing, 1.0))
+    if variable in POINT_UNITS:  # not a scheduling variable (the governor's power)
+        disp = display_unit(POINT_UNITS[variable])
+        return disp, _display_factor(POINT_UNITS[variable], disp)
+    return missing, 1.0
 
 
 def _display_factor(unit: str, display: str) -> float:

@@ -276,6 +276,11 @@ def test_report_section_carries_the_yield_as_a_check(tmp_path):
     out = write_report(sections, tmp_path / "rep", title="robust", stamp={})
     html = (out / "index.html").read_text()
     assert "Robustness: IGV" in html and "Yield per check" in html
+    # the yield and the worst case carry requirement IDs of their own, shared with the
+    # report's summary (validation.requirements.RULES), not the section's catch-all
+    from validation.requirements import requirements
+    ids = {r.id for r in requirements(sections)}
+    assert {"IGV-ROB-1", "IGV-ROB-2"} <= ids and not any(i.endswith("-X") for i in ids)
 
 
 def test_design_robust_refuses_options_that_do_not_apply(capsys):

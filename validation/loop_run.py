@@ -234,8 +234,17 @@ def _governor_plant(engine, loop):
     plant = connect({"engine": engine, "fcu": lag}, {"engine.fuel_flow": "fcu.fuel_flow"},
                     prefixes={"engine": "", "fcu": ""}, name="engine_with_fcu_lag")
     info = loop.operating_point
-    op = trim(plant, fix={"pt_speed": float(info["pt_speed"]),
-                          "fuel_demand": float(info["fuel_flow"])}, free=["load_torque"])
+    fix = {"pt_speed": float(info["pt_speed"])}
+    # the engine alone first (the governor's own trim), then the pair from it: from the
+    # design point the 21-state engine's trim at part load does not converge
+    alone = trim(engine, fix={**fix, "fuel_flow": float(info["fuel_flow"])},
+                 free=["load_torque"])
+    x0 = [float(alone.state(n)) if n in engine.state_names else float(info["fuel_flow"])
+          for n in plant.state_names]
+    u0 = [float(alone.input(n)) if n in engine.input_names else float(info["fuel_flow"])
+          for n in plant.input_names]
+    op = trim(plant, fix={**fix, "fuel_demand": float(info["fuel_flow"])},
+              free=["load_torque"], initial=(x0, u0))
     return plant, op
 
 

@@ -182,6 +182,11 @@ RULES: tuple[Rule, ...] = (
     Rule("SEED-FIG18-1", "Seed Figs 18-19: EHSA steps from the null", r"^fig18_19$", r"."),
     # ---- measured data
     Rule("DATA-FIT-1", "Measured data: the fit lowers the cost", r"^data$", r"fit: cost"),
+    # ---- robustness (turboctl report --robust N: validation.robust.robust_sections)
+    Rule("{L}-ROB-1", "{L} loop: overall yield over the uncertainty (Monte Carlo)",
+         r"robust_(?P<loop>[a-z0-9]+)", r"overall yield"),
+    Rule("{L}-ROB-2", "{L} loop: worst case over the uncertainty box (search)",
+         r"robust_(?P<loop>[a-z0-9]+)", r"worst case over the box"),
 )
 
 
