@@ -12,7 +12,7 @@ Quick use::
 See ``docs/design.md``.
 """
 
-from importlib import import_module
+from plants.lazy import lazy_exports
 
 # The names below load their modules on first use (PEP 562), so that importing the
 # registries (design.registry, design.structures) for the command line's --help does not
@@ -76,16 +76,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name):
-    if name in _LAZY:
-        value = getattr(import_module(f"{__name__}.{_LAZY[name]}"), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
 
 
 __all__ = [

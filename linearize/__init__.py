@@ -8,7 +8,8 @@ plotting stack, which only the linear models need.
 
 import sys
 import types
-from importlib import import_module
+
+from plants.lazy import lazy_exports
 
 _LAZY = {
     "jacobians": "linear",
@@ -56,16 +57,7 @@ class _Package(types.ModuleType):
 sys.modules[__name__].__class__ = _Package
 
 
-def __getattr__(name):
-    if name in _LAZY:
-        value = getattr(import_module(f"{__name__}.{_LAZY[name]}"), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
 
 
 __all__ = [

@@ -10,7 +10,7 @@ The names below load their modules on first use (PEP 562): ``import plants`` (an
 imports neither CasADi nor numpy nor pint, so ``turboctl --help`` stays instant.
 """
 
-from importlib import import_module
+from .lazy import lazy_exports
 
 #: name -> the module of this package that defines it (``None``: the name is a module)
 _LAZY = {
@@ -34,18 +34,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name):
-    if name in _LAZY:
-        module = _LAZY[name]
-        value = (import_module(f"{__name__}.{name}") if module is None
-                 else getattr(import_module(f"{__name__}.{module}"), name))
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_LAZY))
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
 
 
 __all__ = [
