@@ -162,3 +162,13 @@ def test_design_prints_the_point_and_the_verdict_and_exits_1_on_a_miss(tmp_path,
     assert code == 0
     assert json.loads(out)["all_met"] is False        # stdout: the JSON only
     assert err.strip().startswith("verdict: MISSED")
+
+
+def test_the_readme_names_every_command():
+    # the README's command list is written by hand: this keeps it complete
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    line = text[text.index("Commands: "):].split(". ", 1)[0]
+    assert set(re.findall(r"`([a-z-]+)`", line)) == set(COMMANDS)
