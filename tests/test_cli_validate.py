@@ -143,3 +143,12 @@ def test_the_governor_runs_at_a_fuel_fraction_only(point, capsys, monkeypatch):
     monkeypatch.setattr("design.plant_loops.design_named_loop", tuned)
     code, out, err = run(["validate", "--loop", "governor", "--at", point], capsys)
     assert code == 2 and "give --at fuel_fraction=" in err
+
+
+def test_a_step_beyond_the_travel_is_refused_before_anything_runs(capsys):
+    # the IGV piston sits at 30 mm of its 60 mm stroke: +1e9 mm or -40 mm would put the
+    # reference outside the piston's declared range
+    for step in ("1e9 mm", "-40 mm"):
+        code, out, err = run(["validate", "--loop", "igv", "--step", step], capsys)
+        assert code == 2 and out == "" and err.count("\n") == 1
+        assert "piston_position's range [0, 60] mm" in err

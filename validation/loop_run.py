@@ -327,6 +327,7 @@ def run_loop(name: str, *, point: dict | None = None, design=None, step: float |
             raise DesignError(f"validate --step: {size!r} is not a usable step")
         signal, case = "reference", "step"
         reference = y0 + size
+        _check_reference(plant, out, y0, reference)
     else:
         signal, value = disturbance
         plant.input_index(signal)  # a SignalError naming an unknown input
@@ -369,6 +370,24 @@ def _disturbance_metrics(t, y, y0: float, spec) -> dict:
     return {"peak_deviation": float(dev.max()), "final_deviation": float(dev[-1]),
             "deviation_at_load_time": float(dev[min(k, dev.size - 1)]),
             "load_time_s": float(getattr(spec, "load_time", 0.2) or 0.2)}
+
+
+def _check_reference(plant, output: str, start: float, reference: float) -> None:
+    """Refuse a step whose reference leaves the controlled signal's declared range (a
+    piston beyond its stroke): one line, before anything runs."""
+    from plants.units import from_si
+
+    sig = plant.signal(output)
+    low, high = sig.low, sig.high
+    if (low is None or reference >= low) and (high is None or reference <= high):
+        return
+    unit = sig.display_unit or sig.unit
+
+    def show(v):
+        return "..." if v is None else f"{from_si(float(v), sig.unit, unit):.6g}"
+
+    raise DesignError(f"validate --step: the reference {show(start)} -> {show(reference)} "
+                      f"{unit} leaves {output}'s range [{show(low)}, {show(high)}] {unit}")
 
 
 def _spec_checks(d, case, signal, size, metrics, loop, definition) -> list[Check]:
