@@ -418,8 +418,8 @@ def gain_curves(gs: GainSchedule) -> dict:
             unit1, f1 = _axis_display(gs.loop, v1, "")
             flat = g.reshape(g.shape[0], -1)
             for j, val in enumerate(gs.axes[1]):
-                lines.append((f"{v1.replace('_', ' ')} = {val * f1:.3g} {unit1}".strip(), x,
-                              flat[:, j]))
+                # the label stays "name = value unit": the report's legend reads it
+                lines.append((f"{v1} = {val * f1:.3g} {unit1}".strip(), x, flat[:, j]))
         unit = gain_unit(gs.structure, k, *_gain_unit_names(gs.loop))
         # words on the axis ("supply pressure [bar]"); a CSV column turns the spaces back
         out[k] = {"lines": lines, "xlabel": f"{v0.replace('_', ' ')} [{unit0}]", "unit": unit}
