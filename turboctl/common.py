@@ -62,6 +62,12 @@ __all__ = [
 ]
 
 
+def add_allow_fail_option(p, what: str = "a check fails") -> None:
+    """``--allow-fail``: the exit-code contract's one switch on every command that checks
+    (exit 1 when ``what`` happens, 0 with the option)."""
+    p.add_argument("--allow-fail", action="store_true", help=f"exit 0 even when {what}")
+
+
 def add_range_option(p) -> None:
     """``--allow-out-of-range``: the explicit opt-out of the declared-range checks; every
     output of such a run is marked (see :func:`out_of_range`)."""

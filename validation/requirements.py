@@ -185,7 +185,7 @@ RULES: tuple[Rule, ...] = (
     # ---- robustness (turboctl report --robust N: validation.robust.robust_sections)
     Rule("{L}-ROB-1", "{L} loop: overall yield over the uncertainty (Monte Carlo)",
          r"robust_(?P<loop>[a-z0-9]+)", r"overall yield"),
-    Rule("{L}-ROB-2", "{L} loop: worst case over the uncertainty box (search)",
+    Rule("{L}-ROB-2", "{L} loop: specs met at the worst case over the uncertainty box",
          r"robust_(?P<loop>[a-z0-9]+)", r"worst case over the box"),
 )
 

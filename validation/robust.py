@@ -47,6 +47,7 @@ from plants.uncertainty import (
 )
 
 from .errors import DataError
+from .files import atomic_write_text
 
 __all__ = ["LOOP_PLANTS", "RobustContext", "RobustResult", "SampleTask", "evaluate_sample",
            "robust_run", "inputs_hash", "clopper_pearson", "sensitivity", "worst_case",
@@ -898,9 +899,17 @@ def robust_section(loop: str, n: int, *, seed: int = 0, jobs: int | None = None,
                        100 * y["overall"]["yield"], 100 * yield_target, "%")]
     wc = r.worst_case or {}
     if wc.get("found"):
-        checks.append(Check(f"{loop}: worst case over the box at most the Monte Carlo minimum "
-                            f"({wc['objective']})", bool(wc["at_most_monte_carlo_minimum"]),
-                            wc["value"], wc["monte_carlo_minimum"], "-", "<="))
+        # the search starts from the worst samples, so its minimum is at most theirs by
+        # construction (reported in the detail); what can fail, and counts, is whether
+        # the design still meets every spec at the worst point found (its nonlinear check)
+        mc = wc["monte_carlo_minimum"]
+        detail = (f"{wc['objective']} {wc['value']:.4g} at the worst case"
+                  + ("" if mc is None else f", Monte Carlo minimum {mc:.4g}")
+                  + (f"; the check failed: {wc['nonlinear_check_error']}"
+                     if wc.get("nonlinear_check_error") else ""))
+        checks.append(Check(f"{loop}: worst case over the box meets every spec",
+                            wc.get("passed") is True, None, None, "", "is true", detail,
+                            reason="a yes/no check: the specs at the worst case found"))
     rows = [{"check": k, "passed": v["passed"], "samples": v["samples"],
              "yield_pct": 100 * v["yield"], "ci_low_pct": 100 * v["interval"][0],
              "ci_high_pct": 100 * v["interval"][1]} for k, v in y.items()]
@@ -954,8 +963,9 @@ def marker_hash(folder) -> str | None:
 def write_marker(folder, digest: str) -> None:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / ROBUST_MARKER).write_text(json.dumps({"format": ROBUST_FORMAT,
-                                                    "inputs": digest}) + "\n")
+    # atomically: a half-written marker would make the folder look foreign next time
+    atomic_write_text(folder / ROBUST_MARKER,
+                      json.dumps({"format": ROBUST_FORMAT, "inputs": digest}) + "\n", "--out")
 
 
 def check_resume(folder, digest: str) -> None:

@@ -12,6 +12,10 @@ from .thermo import burnt_mass_fraction, internal_energy_composition_slopes, smo
 __all__ = ["gas_volume_rates", "plenum_mass"]
 
 
+#: [K] the temperature the stored mass ``p V / (R T)`` divides by is floored smoothly here
+#: (width 1 K), far below the modelled range, only to keep a run-down's division finite
+MASS_TEMPERATURE_FLOOR = 50.0
+
 def gas_volume_rates(p, T, volume, gas, inflows, outflow, heat=0.0, far=None):
     r"""Pressure, temperature and composition rates of a well-stirred gas volume
     ``(dp/dt [Pa/s], dT/dt [K/s], df/dt [1/s])``.
@@ -58,7 +62,7 @@ def gas_volume_rates(p, T, volume, gas, inflows, outflow, heat=0.0, far=None):
     R = gas.R
     e = gas.enthalpy(T) - R * T
     cv = gas.specific_heat(T) - R
-    T_mass = smooth_floor(T, 50.0, 1.0)
+    T_mass = smooth_floor(T, MASS_TEMPERATURE_FLOOR, 1.0)
     mass = p * volume / (R * T_mass)
     dmdt = sum(m for m, _, _ in inflows) - outflow
     dUdt = sum(m * h for m, h, _ in inflows) + heat - outflow * (e + R * T)

@@ -9,6 +9,7 @@ from design.structures import structure_names
 from plants.limits import MAX_DELAY_SAMPLES, check_count
 
 from ..common import (
+    add_allow_fail_option,
     add_ambient_arguments,
     ambient_from_args,
     dump_json,
@@ -57,8 +58,7 @@ def register(sub):
     p.add_argument("--json", action="store_true", help="print the design as JSON")
     p.add_argument("--output", metavar="FILE", type=output_file,
                    help="also write the JSON to FILE")
-    p.add_argument("--allow-fail", action="store_true",
-                   help="exit 0 even when a spec is missed")
+    add_allow_fail_option(p, "a spec is missed")
     p.add_argument("--robust", action="store_true",
                    help="tune over the plant's uncertainty instead (multi-model: "
                    "--robust-models samples and the worst case of the shipped fixed design "

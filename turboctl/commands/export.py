@@ -10,7 +10,7 @@ from pathlib import Path
 
 from plants.errors import TurboctlError
 
-from ..common import output_file, output_folder
+from ..common import add_allow_fail_option, output_file, output_folder
 
 # heavy imports (design, validation, casadi) stay inside the functions: `turboctl --help`
 # loads every command module
@@ -74,8 +74,7 @@ def register(sub):
                    help="samples of the test vectors (default 2000)")
     p.add_argument("--verify", action="store_true",
                    help="compile with gcc and replay the test vectors through ctypes")
-    p.add_argument("--allow-fail", action="store_true",
-                   help="exit 0 even when --verify finds a mismatch")
+    add_allow_fail_option(p, "--verify finds a mismatch")
     p.add_argument("--plant", metavar="NAME", help=f"plant to export as an FMU "
                    f"({', '.join(FMU_PLANTS)})")
     p.add_argument("--fmu", metavar="FILE", type=output_file, help="the FMU file to write")

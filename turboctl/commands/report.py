@@ -6,7 +6,7 @@ import sys
 
 from validation.errors import DataError
 
-from ..common import load_plant, output_folder, provenance
+from ..common import add_allow_fail_option, load_plant, output_folder, provenance
 from ..progress import ProgressBar
 
 # Heavy imports (numpy, turboctl.report, linearize, design, validation's studies,
@@ -37,8 +37,7 @@ def register(sub):
                    type=report_folder,
                    help="output folder (default: ./report)")
     p.add_argument("--quick", action="store_true", help="coarse grids, fewer cases")
-    p.add_argument("--allow-fail", action="store_true",
-                   help="exit 0 even when checks fail")
+    add_allow_fail_option(p, "checks fail")
     p.add_argument("--data", nargs="+", metavar="FILE",
                    help="measured records (CSV) to compare with a plant in a section")
     p.add_argument("--data-plant", default="igv", metavar="P",

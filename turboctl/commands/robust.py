@@ -7,7 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..common import output_folder, save_figure, write_csv, write_json
+from ..common import add_allow_fail_option, output_folder, save_figure, write_csv, write_json
 
 # Heavy imports (validation.robust: design, python-control, scipy; joblib, dask) stay
 # inside run(): `turboctl --help` loads every command module.
@@ -104,8 +104,7 @@ def register(sub):
                    help="skip the nonlinear step of each sample (linear metrics only)")
     p.add_argument("--out", required=True, metavar="DIR",
                    type=output_folder(_is_robust_folder, MARKER), help="output folder")
-    p.add_argument("--allow-fail", action="store_true",
-                   help="exit 0 even when the yield is below the target")
+    add_allow_fail_option(p, "the yield is below the target")
     from ..common import with_defaults
 
     with_defaults(p)

@@ -8,6 +8,7 @@ from design.registry import loop_definitions
 from design.structures import structure_names
 
 from ..common import (
+    add_allow_fail_option,
     dump_json,
     output_file,
     plot_file,
@@ -44,8 +45,7 @@ def register(sub):
                    help="also write the JSON to FILE")
     p.add_argument("--plot", metavar="FILE", type=plot_file,
                    help="write a figure of the gains over the grid (.png, .pdf or .svg)")
-    p.add_argument("--allow-fail", action="store_true",
-                   help="exit 0 even when a spec is missed at a grid point")
+    add_allow_fail_option(p, "a spec is missed at a grid point")
     from ..common import with_defaults
 
     with_defaults(p)

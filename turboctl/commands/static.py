@@ -12,6 +12,7 @@ from plants.limits import MAX_SWEEP_POINTS, check_count
 from plants.units import format_value, from_si, parse_count
 
 from ..common import (
+    add_allow_fail_option,
     add_ambient_arguments,
     add_plant_arguments,
     ambient_from_args,
@@ -68,8 +69,7 @@ def register(sub):
                    help="write the table to CSV (display units)")
     p.add_argument("--json", action="store_true",
                    help="a study: print its table, checks and ambient as JSON")
-    p.add_argument("--allow-fail", action="store_true",
-                   help="a study: exit 0 even when a check fails")
+    add_allow_fail_option(p, "a check fails (a study)")
     add_ambient_arguments(p, all_days=True)
     from ..common import with_defaults
 

@@ -8,7 +8,15 @@ import io
 import math
 import sys
 
-from ..common import output_file, plot_file, print_table, save_figure, write_csv, write_json
+from ..common import (
+    add_allow_fail_option,
+    output_file,
+    plot_file,
+    print_table,
+    save_figure,
+    write_csv,
+    write_json,
+)
 
 # Heavy imports (validation, design, casadi, matplotlib) stay inside run(): `turboctl
 # --help` loads every command module.
@@ -45,8 +53,7 @@ def register(sub):
                    help="write the run (10 ms samples) as CSV")
     p.add_argument("--plot", metavar="FILE", type=plot_file,
                    help="write a figure (.png, .pdf or .svg)")
-    p.add_argument("--allow-fail", action="store_true",
-                   help="exit 0 even when a check fails")
+    add_allow_fail_option(p, "a check fails")
     from ..common import with_defaults
 
     with_defaults(p)

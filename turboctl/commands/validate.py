@@ -8,6 +8,7 @@ import sys
 from design.registry import loop_definitions
 
 from ..common import (
+    add_allow_fail_option,
     dump_json,
     output_file,
     parse_assignments,
@@ -66,8 +67,7 @@ def register(sub):
                    help="write the responses as CSV (display units in the headers)")
     p.add_argument("--json", action="store_true",
                    help="print the run as JSON (metrics, checks, responses; SI)")
-    p.add_argument("--allow-fail", action="store_true",
-                   help="exit 0 even when a spec fails")
+    add_allow_fail_option(p, "a spec fails")
     from ..common import with_defaults
 
     with_defaults(p)
