@@ -28,32 +28,34 @@ SPEC_TEXT = {
     "load_error": "load-force error", "settling_time_s": "settling time",
 }
 
-#: metric key -> (words, display unit, SI -> display factor, note)
+#: metric key -> (words, SI unit of the stored value, display unit, note); the value is
+#: shown through :func:`plants.units.from_si`, so no conversion factor is written by hand
 METRIC_TEXT = {
-    "phase_margin_deg": ("phase margin", "deg", 1.0, ""),
-    "gain_margin_db": ("gain margin (gain increase)", "dB", 1.0, ""),
-    "gain_reduction_margin_db": ("gain-reduction margin", "dB", 1.0,
+    "phase_margin_deg": ("phase margin", "deg", "deg", ""),
+    "gain_margin_db": ("gain margin (gain increase)", "dB", "dB", ""),
+    "gain_reduction_margin_db": ("gain-reduction margin", "dB", "dB",
                                  "the gain decrease that destabilizes the loop"),
-    "crossover_hz": ("gain crossover frequency", "Hz", 1.0, "|L| = 0 dB"),
-    "phase_crossover_hz": ("phase crossover frequency", "Hz", 1.0, "phase of L = -180 deg"),
-    "disk_margin": ("disk margin alpha (balanced, skew 0)", "-", 1.0,
+    "crossover_hz": ("gain crossover frequency", "Hz", "Hz", "|L| = 0 dB"),
+    "phase_crossover_hz": ("phase crossover frequency", "Hz", "Hz",
+                           "phase of L = -180 deg"),
+    "disk_margin": ("disk margin alpha (balanced, skew 0)", "", "",
                     "1 / max |S - T| / 2 (python-control disk_margins)"),
-    "disk_gain_margin_db": ("disk gain margin", "dB", 1.0, ""),
-    "disk_phase_margin_deg": ("disk phase margin", "deg", 1.0, ""),
-    "peak_sensitivity": ("peak sensitivity Ms", "-", 1.0,
+    "disk_gain_margin_db": ("disk gain margin", "dB", "dB", ""),
+    "disk_phase_margin_deg": ("disk phase margin", "deg", "deg", ""),
+    "peak_sensitivity": ("peak sensitivity Ms", "", "",
                          "max |1/(1+L)| on the Bode grid; 1/Ms is the distance to -1"),
-    "peak_complementary_sensitivity": ("peak complementary sensitivity Mt", "-", 1.0,
+    "peak_complementary_sensitivity": ("peak complementary sensitivity Mt", "", "",
                                        "max |L/(1+L)| on the Bode grid"),
-    "bandwidth_hz": ("closed-loop bandwidth (-3 dB)", "Hz", 1.0, ""),
-    "steady_state_error": ("steady-state error", "% of step", 100.0, ""),
-    "overshoot_pct": ("step overshoot", "%", 1.0, ""),
-    "settling_time_s": ("settling time (2 %)", "ms", 1e3, ""),
-    "rise_time_s": ("rise time (10-90 %)", "ms", 1e3, ""),
-    "peak_command_per_unit": ("peak current command per unit step", "A/m", 1.0,
+    "bandwidth_hz": ("closed-loop bandwidth (-3 dB)", "Hz", "Hz", ""),
+    "steady_state_error": ("steady-state error (share of the step)", "", "%", ""),
+    "overshoot_pct": ("step overshoot", "%", "%", ""),
+    "settling_time_s": ("settling time (2 %)", "s", "ms", ""),
+    "rise_time_s": ("rise time (10-90 %)", "s", "ms", ""),
+    "peak_command_per_unit": ("peak current command per unit step", "A/m", "A/m",
                               "the current a 1 m reference step would ask for (linear)"),
-    "load_error": ("load-force error 0.2 s after the step", "mm", 1e3, ""),
-    "load_error_steady": ("steady load-force error", "mm", 1e3, ""),
-    "spectral_radius": ("closed-loop spectral radius", "-", 1.0, "< 1: stable"),
+    "load_error": ("load-force error 0.2 s after the step", "m", "mm", ""),
+    "load_error_steady": ("steady load-force error", "m", "mm", ""),
+    "spectral_radius": ("closed-loop spectral radius", "", "", "< 1: stable"),
 }
 
 _BOX = {"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.85}
@@ -122,18 +124,18 @@ def metric_table_rows(metrics: dict, reasons: dict | None = None) -> list[dict]:
             continue
         if v is not None and not isinstance(v, (int, float)):
             continue
-        words, unit, factor, note = METRIC_TEXT.get(k, (k.replace("_", " "), "-", 1.0, ""))
+        words, si_unit, unit, note = METRIC_TEXT.get(k, (k.replace("_", " "), "", "", ""))
         if v is None or not math.isfinite(float(v)):
             why = reasons.get(k) or (
                 "infinite: no crossing of the critical level on the frequency grid"
                 if v is not None and not math.isnan(float(v)) else "not computed")
             value = "-inf" if v is not None and float(v) == -math.inf else (
                 "+inf" if v is not None and float(v) == math.inf else "n/a")
-            rows.append({"metric": words, "value": value, "unit": unit,
+            rows.append({"metric": words, "value": value, "unit": unit or "-",
                          "note": why if not note else f"{note}; {why}"})
         else:
-            rows.append({"metric": words, "value": float(v) * factor, "unit": unit,
-                         "note": note})
+            shown = float(v) if unit == si_unit else from_si(float(v), si_unit, unit)
+            rows.append({"metric": words, "value": shown, "unit": unit or "-", "note": note})
     return rows
 
 
