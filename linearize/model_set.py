@@ -103,7 +103,8 @@ def model_set(plant, grid: Mapping[str, Iterable[float]], *, fix: Mapping | None
               free: Iterable[str] | None = None, inputs: Iterable[str] | None = None,
               outputs: Iterable[str] | None = None,
               progress: Callable[[int, int, dict], None] | None = None, hold: bool = False,
-              linearize_options: Mapping | None = None, **trim_options) -> ModelSet:
+              linearize_options: Mapping | None = None, jobs: int | None = None,
+              scheduler: str | None = None, **trim_options) -> ModelSet:
     """Trim and linearize ``plant`` at every point of ``grid``.
 
     Parameters
@@ -123,6 +124,13 @@ def model_set(plant, grid: Mapping[str, Iterable[float]], *, fix: Mapping | None
         Hold the plant's held states (see :func:`linearize.trim`).
     linearize_options : mapping, optional
         Passed to :func:`linearize.linearize` (``remove_states``, ``reduce``...).
+    jobs : int, optional
+        Run on :func:`linearize.executor.run_samples` with this many local workers, in
+        fixed chunks of :data:`CHUNK_POINTS` points (each a continuation from a cold
+        start), so the models are the same for any ``jobs``. ``None`` (and no
+        ``scheduler``): one continuation over the whole grid in this process.
+    scheduler : str, optional
+        A Dask scheduler address: the chunks run on that cluster.
     **trim_options
         Passed to :func:`linearize.trim` (``bounds``, ``guess``, ``tolerance``...).
 
@@ -158,48 +166,181 @@ def model_set(plant, grid: Mapping[str, Iterable[float]], *, fix: Mapping | None
     trim_options = option_keys("model_set: trim options", trim_options, TRIM_OPTIONS)
     linearize_options = option_keys("model_set: linearize_options", linearize_options,
                                     LINEARIZE_OPTIONS)
-    total = int(np.prod([a.size for a in axes]))
-    models, points, ops = [], [], []
-    previous: dict[tuple, OperatingPoint] = {}
-    plants_by_params: dict[tuple, object] = {}
-    lin_opts = dict(linearize_options or {})
-    for done, combo in enumerate(itertools.product(*axes), start=1):
-        point = dict(zip(names, map(float, combo)))
-        overrides = {k[1]: v for k, v in zip(kinds, combo) if k[0] == "param"}
+    if jobs is not None and (isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer))
+                             or not 1 <= jobs <= MAX_JOBS):
+        raise ArgumentTypeError(f"model_set: jobs must be a whole number from 1 to "
+                                f"{MAX_JOBS}, not {jobs!r}"[:200])
+    combos = [tuple(map(float, c)) for c in itertools.product(*axes)]
+    spec = _PointSpec(names, tuple(kinds), dict(fix or {}), tuple(free or ()), hold,
+                      dict(trim_options), dict(linearize_options or {}),
+                      inputs, outputs)
+    if jobs is None and scheduler is None:
+        solved = _solve_chain(plant, spec, combos, progress, len(combos))
+    else:
+        solved = _solve_parallel(plant, spec, combos, progress, jobs, scheduler)
+    points = [dict(zip(names, c)) for c in combos]
+    ops = [op for op, _model in solved]
+    models = [model for _op, model in solved]
+    return ModelSet(plant.name, names, axes, models, points, ops)
+
+
+#: the most local workers a model set starts
+MAX_JOBS = 256
+
+#: points per chunk of a parallel model set: a fixed size (not a function of the worker
+#: count), so the continuation inside each chunk, and so every result, is the same
+#: whatever the number of workers or the backend
+CHUNK_POINTS = 16
+
+
+@dataclass(frozen=True)
+class _PointSpec:
+    """What every point of one model set shares (picklable, for the workers)."""
+
+    names: tuple
+    kinds: tuple
+    fix: dict
+    free: tuple
+    hold: bool
+    trim_options: dict
+    linearize_options: dict
+    inputs: object
+    outputs: object
+
+
+def _solve_chain(plant, spec: _PointSpec, combos, progress=None, total: int = 0,
+                 offset: int = 0) -> list:
+    """Trim and linearize ``combos`` in order, each point started from its neighbour's
+    solution (a continuation); ``[(op, model), ...]``. A failure raises, naming the
+    point."""
+    solved, previous, plants_by_params = [], {}, {}
+    last = None
+    for done, combo in enumerate(combos, start=offset + 1):
+        point = dict(zip(spec.names, combo))
+        overrides = {k[1]: v for k, v in zip(spec.kinds, combo) if k[0] == "param"}
         key = tuple(sorted(overrides.items()))
         pl = plants_by_params.get(key)
         if pl is None:
             try:
                 pl = plant.with_params(overrides) if overrides else plant
             except ValueError as exc:
+                names = spec.names
                 raise SignalError(f"model_set: {names[0] if len(names) == 1 else 'grid'} "
                                   f"is not a state, input or output of {plant.name!r}, and "
                                   f"as a parameter: {exc}") from None
             plants_by_params = {key: pl}  # keep only the current one (and its caches)
-        fixed = dict(fix or {})
-        fixed.update({k[1]: v for k, v in zip(kinds, combo) if k[0] == "signal"})
+        fixed = dict(spec.fix)
+        fixed.update({k[1]: v for k, v in zip(spec.kinds, combo) if k[0] == "signal"})
         # continuation: start from the nearest solved point (same plant if possible)
-        start = previous.get(key) or (ops[-1] if ops else None)
+        start = previous.get(key) or last
         try:
-            op = trim(pl, fix=fixed, free=free, hold=hold, initial=start, **trim_options)
+            op = trim(pl, fix=fixed, free=list(spec.free), hold=spec.hold, initial=start,
+                      **spec.trim_options)
         except TrimError as exc:
             if start is None or isinstance(exc, (DegeneratePointError,
                                                  TrimSpecificationError)):
                 raise type(exc)(f"model_set at {_fmt(point)}: {exc}") from None
             try:
-                op = trim(pl, fix=fixed, free=free, hold=hold, **trim_options)
+                op = trim(pl, fix=fixed, free=list(spec.free), hold=spec.hold,
+                          **spec.trim_options)
             except TrimError as exc2:
                 raise TrimError(f"model_set at {_fmt(point)}: {exc2}") from None
-        previous[key] = op
+        previous[key] = last = op
         try:
-            models.append(linearize(pl, op, inputs=inputs, outputs=outputs, **lin_opts))
+            model = linearize(pl, op, inputs=spec.inputs, outputs=spec.outputs,
+                              **spec.linearize_options)
         except LinearizationError as exc:
             raise LinearizationError(f"model_set at {_fmt(point)}: {exc}") from None
-        points.append(point)
-        ops.append(op)
+        solved.append((op, model))
         if progress is not None:
             progress(done, total, point)
-    return ModelSet(plant.name, names, axes, models, points, ops)
+    return solved
+
+
+#: the errors a chunk may end with, carried back from a worker by name
+_CHUNK_ERRORS = {cls.__name__: cls for cls in (
+    TrimError, DegeneratePointError, TrimSpecificationError, LinearizationError,
+    SignalError)}
+
+_WORKER_PLANTS: dict = {}  # (plant name, parameters) -> plant, one per worker process
+
+
+class _ChunkTask:
+    """``task(i)``: chunk ``i`` of a model set, in any process (a worker rebuilds the
+    plant from its registry name and parameter set; this process uses the plant given)."""
+
+    def __init__(self, plant, spec: _PointSpec, chunks: list):
+        self.plant = plant
+        self.plant_key = (plant.name, plant.params)
+        self.spec = spec
+        self.chunks = chunks
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["plant"] = None  # CasADi graphs do not travel; the worker rebuilds it
+        return state
+
+    def _plant(self):
+        if self.plant is not None:
+            return self.plant
+        key = self.plant_key
+        found = next((p for k, p in _WORKER_PLANTS.items() if k == key), None)
+        if found is None:
+            from plants.registry import load
+
+            found = load(key[0], key[1])
+            _WORKER_PLANTS.clear()
+            _WORKER_PLANTS[key] = found
+        return found
+
+    def __call__(self, index: int) -> dict:
+        try:
+            solved = _solve_chain(self._plant(), self.spec, self.chunks[index])
+        except tuple(_CHUNK_ERRORS.values()) as exc:
+            return {"error": type(exc).__name__, "message": str(exc)}
+        return {"solved": solved}
+
+
+def _rebuildable(plant) -> bool:
+    """Whether a worker can rebuild ``plant`` (a registry plant with its parameter set)."""
+    from plants.registry import available, default_parameters
+
+    try:
+        return (plant.name in available()
+                and type(plant.params) is type(default_parameters(plant.name)))
+    except Exception:  # any plant the registry cannot name runs in this process
+        return False
+
+
+def _solve_parallel(plant, spec: _PointSpec, combos, progress, jobs, scheduler) -> list:
+    """The model set in fixed chunks of :data:`CHUNK_POINTS` on
+    :func:`linearize.executor.run_samples` (local cores or a Dask cluster); each chunk is
+    a continuation from a cold start, so the result does not depend on the workers."""
+    from .executor import run_samples
+
+    chunks = [combos[k:k + CHUNK_POINTS] for k in range(0, len(combos), CHUNK_POINTS)]
+    if len(chunks) == 1 or not _rebuildable(plant):
+        jobs, scheduler = 1, None
+    task = _ChunkTask(plant, spec, chunks)
+    ends = np.cumsum([len(c) for c in chunks])
+
+    def report(done, total, failed, elapsed, fresh):
+        if progress is not None and done:
+            progress(int(ends[done - 1]), len(combos), dict(zip(spec.names,
+                                                               chunks[done - 1][-1])))
+
+    outcomes = run_samples(task, len(chunks), jobs=jobs, scheduler=scheduler, batch=1,
+                           progress=report if progress is not None else None)
+    solved = []
+    for outcome in outcomes:
+        result = outcome.result
+        if result is None:  # an unexpected failure in a worker, named as it came
+            raise TrimError(f"model_set: chunk {outcome.index + 1} of {len(chunks)} "
+                            f"failed: {outcome.reason}")
+        if "error" in result:
+            raise _CHUNK_ERRORS[result["error"]](result["message"])
+        solved.extend(result["solved"])
+    return solved
 
 
 def _fmt(point: dict) -> str:

@@ -48,10 +48,32 @@ def register(sub):
                    help="output channel to keep")
     p.add_argument("--json", metavar="FILE", type=output_file,
                    help="write all models as JSON")
+    p.add_argument("--jobs", type=_jobs, metavar="J",
+                   help="run the grid on J local worker processes, in fixed chunks of 16 "
+                   "points (the same models for any J; pays from a few hundred points, a "
+                   "worker builds its plant first); default: one continuation over the "
+                   "whole grid in this process")
+    p.add_argument("--scheduler", metavar="ADDR",
+                   help="run the chunks on this Dask scheduler (tcp://HOST:8786); default "
+                   "$TURBOCTL_SCHEDULER when --jobs is given, else none")
     from ..common import with_defaults
 
     with_defaults(p)
     p.set_defaults(func=run)
+
+
+def _jobs(text: str) -> int:
+    import argparse
+
+    from plants.units import parse_count
+
+    try:
+        jobs = parse_count(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    if not 1 <= jobs <= 256:
+        raise argparse.ArgumentTypeError(f"{jobs}: give 1 to 256 worker processes")
+    return jobs
 
 
 def _value(plant, name: str, text: str) -> float:
@@ -103,13 +125,16 @@ def _display(plant, name: str, value: float) -> str:
 
 def run(args):
     from linearize import model_set, text_progress
+    from linearize.executor import resolve_scheduler
 
+    scheduler = resolve_scheduler(args.scheduler) if (args.scheduler or args.jobs) else None
     plant = load_plant(args.plant, args.set, args.params)
     grid = parse_grid(plant, args.grid)
     progress = text_progress()
     try:
         ms = model_set(plant, grid, fix=values(plant, args.fix, "--fix"), free=args.free,
-                       inputs=args.input, outputs=args.output, progress=progress)
+                       inputs=args.input, outputs=args.output, progress=progress,
+                       jobs=args.jobs, scheduler=scheduler)
     except BaseException:
         progress.clear()  # the error line stands alone, not after a half-drawn bar
         raise
