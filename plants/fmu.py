@@ -6,9 +6,12 @@ as one ``.fmu`` file for a hardware-in-the-loop rig or any FMI importer:
 - **Equations**: CasADi's code generator writes C for the plant's own graph: the
   right-hand side ``f(x, u, p)`` and the outputs ``h(x, u, p)``, the dense state Jacobian
   ``df/dx`` and the forward directional derivative of both (the FMU's
-  ``fmi2GetDirectionalDerivative``). The generated C is compiled once with ``gcc -O2``
-  and cached on disk (:func:`plants.compiled.cache_folder`), keyed by the code, the
-  CasADi version and the flags; the small FMI wrapper (``plants/fmu_template/fmu2.c``)
+  ``fmi2GetDirectionalDerivative``). The generated C is compiled once (``gcc -O1`` by
+  default: as fast as -O2 and compiled in a third of the time; ``optimization="-O0"``
+  compiles the engine's and the turboshaft's in seconds, runs half as fast and gives the
+  same numbers) and cached on disk
+  (:func:`plants.compiled.cache_folder`), keyed by the code, the CasADi version and the
+  flags; the small FMI wrapper (``plants/fmu_template/fmu2.c``)
   and the tables of start values are compiled and linked on every export.
 - **Variables** (``modelDescription.xml``, structured names): ``states.NAME`` and
   ``der(states.NAME)``, ``inputs.NAME``, ``outputs.NAME``, ``parameters.NAME`` (a coupled
@@ -55,10 +58,21 @@ from .model import Plant
 from .registry import load
 from .units import from_si, ureg
 
-__all__ = ["write_fmu", "FMU_COMPILE_FLAGS", "DEFAULT_COSIM_STEP", "COSIM_STEPS"]
+__all__ = ["write_fmu", "FMU_COMPILE_FLAGS", "OPTIMIZATION_LEVELS", "DEFAULT_OPTIMIZATION",
+           "DEFAULT_COSIM_STEP", "COSIM_STEPS"]
 
-#: compiler flags of the FMU's shared library (the CasADi part is cached with them)
-FMU_COMPILE_FLAGS = ("-O2", "-fPIC", "-fvisibility=hidden")
+#: compiler flags of the FMU's shared library besides the optimization level (the CasADi
+#: part is cached with them and its level)
+FMU_COMPILE_FLAGS = ("-fPIC", "-fvisibility=hidden")
+#: optimization levels of the plant's generated C; the FMI wrapper is always -O2 (small)
+OPTIMIZATION_LEVELS = ("-O0", "-O1", "-O2")
+#: the default: -O1 runs the engine's FMU as fast as -O2 (85 us a RODAS3 step) and
+#: compiles its 3.8 MB of straight-line generated C in 19 s of gcc CPU instead of 51 s
+#: (register allocation over ~10^5 temporaries dominates); -O0 compiles it in 6 s and
+#: runs at half the speed, with the same numbers (bit-identical: docs/export.md)
+DEFAULT_OPTIMIZATION = "-O1"
+#: the level of the FMI wrapper
+WRAPPER_OPTIMIZATION = "-O2"
 
 #: default largest RODAS3 step of the Co-Simulation interface [s]: 16 steps over a
 #: period of the EHSA's 630 Hz hydraulic mode (the FCU's and the turboshaft's hydraulics
@@ -75,7 +89,8 @@ _BASE = {"[mass]": "kg", "[length]": "m", "[time]": "s", "[current]": "A",
          "[temperature]": "K", "[substance]": "mol", "[luminosity]": "cd"}
 
 
-def write_fmu(plant: str, path, parameters: Mapping | None = None) -> Path:
+def write_fmu(plant: str, path, parameters: Mapping | None = None, *,
+              optimization: str = DEFAULT_OPTIMIZATION) -> Path:
     """Write ``plant`` as an FMI 2.0 FMU (Model Exchange and Co-Simulation, linux64).
 
     Parameters
@@ -88,6 +103,12 @@ def write_fmu(plant: str, path, parameters: Mapping | None = None) -> Path:
         Parameter overrides by name (SI numbers or strings with units, as
         :func:`plants.load`; a coupled plant's as ``part.name``): the FMU's start values,
         and the steady state its states start from.
+    optimization : {"-O1", "-O0", "-O2"}
+        gcc's optimization level for the plant's CasADi-generated C (the FMI wrapper is
+        always compiled at -O2). -O1 (default) runs as fast as -O2 and compiles in a
+        third of its time; -O0 compiles the engine's code in about 6 s of CPU (-O1: 19 s,
+        -O2: 51 s) and runs at half the speed, with the same numbers (see
+        docs/export.md). Recorded in the model description's ``generationTool``.
 
     Returns
     -------
@@ -104,6 +125,9 @@ def write_fmu(plant: str, path, parameters: Mapping | None = None) -> Path:
         A target that is not a writable ``.fmu`` file, no C compiler (gcc or cc on the
         PATH), a compilation that failed.
     """
+    if optimization not in OPTIMIZATION_LEVELS:
+        raise ExportError(f"optimization {optimization!r}: give one of "
+                          f"{', '.join(OPTIMIZATION_LEVELS)}")
     target = _check_target(path)
     cc = _compiler()
     if parameters is not None and not isinstance(parameters, Mapping):
@@ -116,17 +140,17 @@ def write_fmu(plant: str, path, parameters: Mapping | None = None) -> Path:
     sizes = {k: max(getattr(f, k)() for f in functions)
              for k in ("sz_arg", "sz_res", "sz_iw", "sz_w")}
     variables = _variables(model, x0)
-    description, guid = _model_description(model, variables, ident)
+    description, guid = _model_description(model, variables, ident, optimization)
     header = _model_header(model, variables, guid, ident, sizes)
     try:
         with tempfile.TemporaryDirectory(dir=target.parent, prefix=".turboctl-fmu-") as tmp:
             build = Path(tmp)
             source, c_header = _generate(functions, build)
-            obj = _casadi_object(cc, source, build)
+            obj = _casadi_object(cc, source, build, optimization)
             (build / "model.h").write_text(header)
             library = build / f"{ident}.so"
-            _run([cc, *FMU_COMPILE_FLAGS, "-shared", "-I", str(TEMPLATE), "-I", str(build),
-                  "-o", str(library), str(TEMPLATE / "fmu2.c"), str(obj), "-lm"],
+            _run([cc, WRAPPER_OPTIMIZATION, *FMU_COMPILE_FLAGS, "-shared", "-I", str(TEMPLATE),
+                  "-I", str(build), "-o", str(library), str(TEMPLATE / "fmu2.c"), str(obj), "-lm"],
                  "the FMU wrapper")
             archive = build / "out.fmu"
             with zipfile.ZipFile(archive, "w", zipfile.ZIP_DEFLATED) as z:
@@ -221,10 +245,11 @@ def _generate(functions: list[ca.Function], build: Path) -> tuple[str, str]:
     return (build / "model_casadi.c").read_text(), (build / "model_casadi.h").read_text()
 
 
-def _casadi_object(cc: str, source: str, build: Path) -> Path:
+def _casadi_object(cc: str, source: str, build: Path, optimization: str) -> Path:
     """The compiled CasADi code, from the disk cache or compiled now (and cached: written
     under a unique name and renamed, so concurrent exports never read a partial file)."""
-    key = hashlib.sha256((source + ca.__version__ + " ".join(FMU_COMPILE_FLAGS)
+    flags = (optimization, *FMU_COMPILE_FLAGS)
+    key = hashlib.sha256((source + ca.__version__ + " ".join(flags)
                           + cc).encode()).hexdigest()[:20]
     folder = cache_folder()
     cached = folder / f"fmu-{key}.o"
@@ -232,7 +257,7 @@ def _casadi_object(cc: str, source: str, build: Path) -> Path:
         return cached
     out = build / "model_casadi.o"
     # -DCASADI_SYMBOL_EXPORT= : the generated functions stay private to the FMU's library
-    _run([cc, *FMU_COMPILE_FLAGS, "-DCASADI_SYMBOL_EXPORT=", "-c", "-o", str(out),
+    _run([cc, *flags, "-DCASADI_SYMBOL_EXPORT=", "-c", "-o", str(out),
           str(build / "model_casadi.c")], "the plant's generated C")
     tmp = None
     try:
@@ -354,8 +379,8 @@ def _display_unit(unit: str, display: str) -> tuple[float, float]:
     return from_si(1.0, unit, display) - offset, offset
 
 
-def _model_description(model: Plant, variables: list[_Variable], ident: str
-                       ) -> tuple[str, str]:
+def _model_description(model: Plant, variables: list[_Variable], ident: str,
+                       optimization: str) -> tuple[str, str]:
     """The modelDescription.xml text and its GUID (a hash of the text without date)."""
     nx, nu = model.nstates, model.ninputs
     root = ET.Element("fmiModelDescription", {
@@ -363,7 +388,8 @@ def _model_description(model: Plant, variables: list[_Variable], ident: str
         "modelName": f"turboctl.{model.name}",
         "guid": "@GUID@",
         "description": model.description or model.name,
-        "generationTool": f"turboctl {_version()} (CasADi {ca.__version__})",
+        "generationTool": f"turboctl {_version()} (CasADi {ca.__version__}; its C "
+                          f"compiled with gcc {optimization})",
         "variableNamingConvention": "structured",
         "numberOfEventIndicators": "0",
     })

@@ -80,6 +80,10 @@ def register(sub):
     p.add_argument("--fmu", metavar="FILE", type=output_file, help="the FMU file to write")
     p.add_argument("--set", action="append", metavar="NAME=VALUE",
                    help="with --plant: a parameter of the FMU (its start value)")
+    p.add_argument("--opt-level", type=int, choices=(0, 1, 2), default=None, metavar="N",
+                   help="with --plant: gcc's optimization level of the plant's generated C "
+                   "(0, 1, 2; default 1: as fast as 2, compiled in a third of the time; 0 "
+                   "compiles the engine's in seconds and runs at half the speed)")
     from ..common import with_defaults
 
     with_defaults(p)
@@ -97,6 +101,8 @@ def run(args):
                           "--fmu FILE (a plant as an FMU)")
     if args.set:
         raise ExportError("--set is for --plant (an FMU's parameters)")
+    if args.opt_level is not None:
+        raise ExportError("--opt-level is for --plant (the FMU's compilation)")
     if not 10 <= args.samples <= 200000:
         raise ExportError(f"--samples {args.samples}: give 10 .. 200000")
     from design import c_export
@@ -164,7 +170,8 @@ def run_fmu(args):
         raise ExportError("--fmu: this turboctl has no FMU export (the module plants.fmu "
                           "is missing)") from None
     parameters = _si_parameters(args.plant, args.set)
-    path = write_fmu(args.plant, args.fmu, parameters or None)
+    kwargs = {} if args.opt_level is None else {"optimization": f"-O{args.opt_level}"}
+    path = write_fmu(args.plant, args.fmu, parameters or None, **kwargs)
     print(f"export: {args.plant} -> {path}", file=sys.stderr)
     print(path)
     return 0
