@@ -88,6 +88,9 @@ class PositionLaw:
     measurement: str = "lvdt_signal"
     reference: str = "position_reference"
     reference_unit: str = "m"
+    #: the setpoint's declared range [reference unit] (None: the loop's, see
+    #: :func:`setpoint_range`)
+    setpoint_range: tuple | None = None
 
 
 def position_law(loop: str, design_file=None) -> PositionLaw:
@@ -147,6 +150,8 @@ class GovernorLaw:
     law: LimiterSelectionLaw
     source: str
     limits: dict                    # limiter name -> default limit (its unit)
+    #: the setpoint's declared range [rad/s] (None: see :func:`setpoint_range`)
+    setpoint_range: tuple | None = None
 
 
 def governor_law(selection, limits: dict, sample_time: float, method: str = "tustin",
@@ -230,6 +235,184 @@ def selection_from_dict(d: dict, source: str = "governor selection") -> Governor
         raise DesignError(f"{source}: malformed governor selection ({exc!r})") from None
 
 
+# ---------------------------------------------------------------- inputs' defined behaviour
+#: status bits of a step (``<LOOP>_STATUS_...`` in the header; ``s->status``)
+STATUS_BITS = {"INVALID_MEASUREMENT": 1, "INVALID_SETPOINT": 2, "SETPOINT_CLAMPED": 4,
+               "INVALID_LIMIT": 8}
+#: how far beyond the position's declared range an LVDT reading is still a piston that
+#: can be there (overtravel, noise): a fraction of the range, each side; a reading beyond
+#: is an LVDT fault (open or shorted coil), not a position. Also widens the ambient
+#: temperature's declared range into the governor's plausible T1.
+MEASUREMENT_MARGIN = 0.1
+
+
+@dataclass(frozen=True)
+class InputCheck:
+    """A plausibility check of one input of a step: finite and in ``[low, high]``
+    (``low_open``: ``> low``); a failed check sets ``status`` and the step holds."""
+
+    column: int         # in an input row (:func:`input_names`)
+    name: str
+    unit: str
+    low: float          # -inf: no lower bound
+    high: float         # inf: no upper bound
+    low_open: bool
+    status: str         # a key of STATUS_BITS
+    why: str
+
+    def ok(self, v: float) -> bool:
+        v = float(v)
+        return (math.isfinite(v) and (v > self.low if self.low_open else v >= self.low)
+                and v <= self.high)
+
+
+def _plant_range(plant_name: str, signal: str):
+    import plants
+
+    s = plants.load(plant_name).signal(signal)
+    return s.low, s.high
+
+
+def setpoint_range(law) -> tuple[float, float]:
+    """The setpoint's declared range, to which the generated step clamps it.
+
+    A position loop: its controlled signal's declared range (``plant.signal``: the
+    stroke), else ``[0, travel]`` (the loop's travel parameter: the FCU's metering
+    contour end). The governor: ``[0, pt_speed_limit]`` (the engine's PT overspeed
+    limit).
+    """
+    if law.setpoint_range is not None:
+        return tuple(float(v) for v in law.setpoint_range)
+    import plants
+
+    if isinstance(law, GovernorLaw):
+        return 0.0, float(plants.default_parameters("engine").pt_speed_limit)
+    from .registry import loop_definition
+
+    d = loop_definition(law.loop)
+    plant = plants.load(d.plant)
+    s = plant.signal(d.output)
+    travel = d.travel(plant)
+    low = 0.0 if s.low is None else float(s.low)
+    high = low + travel if s.high is None else float(s.high)
+    return low, high
+
+
+def input_checks(law) -> list[InputCheck]:
+    """Every plausibility check the generated step makes before it computes (the
+    README's and docs/export.md's table), in input-row order (:func:`input_names`).
+
+    Position loops: the LVDT signal within the volts of the setpoint's range widened by
+    :data:`MEASUREMENT_MARGIN` each side; the scheduling inputs finite (outside their
+    grids they are clamped, flagged by ``clamped``); the setpoint finite. The governor:
+    the speeds ``>= 0`` (spools do not turn backwards), TIT and P3 ``> 0`` (absolute),
+    T1 within the ambient temperature's declared range widened by the margin; the
+    setpoint and every limit finite.
+    """
+    inf = math.inf
+    if isinstance(law, GovernorLaw):
+        sel = law.law.selection
+        t_low, t_high = _plant_range("engine", "ambient_temperature")
+        margin = MEASUREMENT_MARGIN * (t_high - t_low)
+        rules = {"pt_speed": (0.0, inf, False, "rad/s", "a spool does not turn backwards"),
+                 "hp_speed": (0.0, inf, False, "rad/s", "a spool does not turn backwards"),
+                 "tit": (0.0, inf, True, "K", "an absolute temperature"),
+                 "p3": (0.0, inf, True, "Pa", "an absolute pressure"),
+                 "T1": (t_low - margin, t_high + margin, False, "K",
+                        f"the ambient temperature's declared range {t_low:g}-{t_high:g} K "
+                        f"widened by {MEASUREMENT_MARGIN:g} of it each side")}
+        out = [InputCheck(0, "pt_speed_reference", "rad/s", -inf, inf, False,
+                          "INVALID_SETPOINT", "finite")]
+        for k, sig in enumerate(sel.signal_names):
+            low, high, open_, unit, why = rules.get(sig, (-inf, inf, False, "SI", "finite"))
+            out.append(InputCheck(1 + k, sig, unit, low, high, open_, "INVALID_MEASUREMENT",
+                                  why))
+        m = len(sel.signal_names)
+        for k, n in enumerate(sel.names[1:]):
+            out.append(InputCheck(1 + m + k, f"{n}_limit", "SI", -inf, inf, False,
+                                  "INVALID_LIMIT", "finite"))
+        return out
+    ecu = law.law
+    el = ecu.laws.flat[0] if isinstance(ecu, ScheduledEcuLaw) else ecu
+    low, high = setpoint_range(law)
+    margin = MEASUREMENT_MARGIN * (high - low)
+    volts = sorted(el.reference_gain * (v - el.reference_null)
+                   for v in (low - margin, high + margin))
+    out = [InputCheck(0, law.reference, law.reference_unit, -inf, inf, False,
+                      "INVALID_SETPOINT", "finite"),
+           InputCheck(1, law.measurement, "V", volts[0], volts[1], False,
+                      "INVALID_MEASUREMENT",
+                      f"the LVDT volts of {low:g}-{high:g} {law.reference_unit} widened by "
+                      f"{MEASUREMENT_MARGIN:g} of it each side")]
+    for k, (name, unit, _desc) in enumerate(law.variables):
+        out.append(InputCheck(2 + k, name, unit or "-", -inf, inf, False,
+                              "INVALID_MEASUREMENT", "finite (clamped to its grid)"))
+    return out
+
+
+def held_command(law) -> float:
+    """The command a step returns before its first valid sample (what ``init`` sets):
+    the bias clamped to the command's limits (a scheduled law without a fixed bias: the
+    bias at the grid's first point); the governor: its bias clamped to the fuel
+    limits."""
+    if isinstance(law, GovernorLaw):
+        sel = law.law.selection
+        return float(min(max(sel.bias, sel.fuel_limits[0]), sel.fuel_limits[1]))
+    ecu = law.law
+    lo, hi = ecu.limits
+    if isinstance(ecu, ScheduledEcuLaw):
+        bias = ecu.fixed_bias if ecu.fixed_bias is not None else ecu.laws.ravel(
+            order="C")[0].bias
+    else:
+        bias = ecu.bias
+    return float(min(max(bias, lo), hi))
+
+
+def guarded_outputs(law, inputs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The generated step's defined behaviour on any input rows, in Python: the
+    commands, flags and status words a C build must give.
+
+    A row failing an :func:`input_checks` check is not computed: the state stays, the
+    command is the last valid one (:func:`held_command` before any), the flag stays, the
+    status says which kind of input failed. Otherwise the setpoint is clamped to
+    :func:`setpoint_range` (status ``SETPOINT_CLAMPED`` when it was outside) and the
+    Python law steps on the row (:func:`law_outputs`' law, same state).
+    """
+    inputs = np.atleast_2d(np.asarray(inputs, dtype=float))
+    checks = input_checks(law)
+    low, high = setpoint_range(law)
+    governor = isinstance(law, GovernorLaw)
+    ecu = law.law
+    x = None if governor else ecu.initial_state()
+    command, flag = held_command(law), 0.0
+    cmds, flags, statuses = [], [], []
+    for row in inputs:
+        status = 0
+        for c in checks:
+            if not c.ok(row[c.column]):
+                status |= STATUS_BITS[c.status]
+        if not status:
+            row = row.copy()
+            if row[0] < low or row[0] > high:
+                row[0] = min(max(row[0], low), high)
+                status = STATUS_BITS["SETPOINT_CLAMPED"]
+            if governor:
+                if x is None:
+                    x = ecu.initial_state(measurements=dict(zip(ecu.input_names, row)))
+                x, command, k = ecu.step(x, row)
+                flag = float(k)
+            elif isinstance(ecu, ScheduledEcuLaw):
+                x, command, cl = ecu.step(x, row[0], row[1], row[2:])
+                flag = float(cl)
+            else:
+                x, command = ecu.step(x, row[0], row[1])
+                flag = 0.0
+        cmds.append(command)
+        flags.append(flag)
+        statuses.append(status)
+    return np.asarray(cmds), np.asarray(flags), np.asarray(statuses)
+
+
 # ---------------------------------------------------------------- C text
 _REAL_TYPEDEF = """\
 #ifndef TURBOCTL_REAL_DEFINED
@@ -289,6 +472,39 @@ def _coefficients(law) -> tuple[list[str], np.ndarray]:
     return names, table
 
 
+def _status_defines(U: str, governor: bool) -> list[str]:
+    return (["/* s->status after a step (bits; 0: every input valid and used as given).",
+             " * INVALID_*: the step computed nothing: the state is unchanged and the",
+             " * command returned is the last valid one (at start the init's); the caller's",
+             " * fault logic decides what to do after how many such samples. */"]
+            + [f"#define {U}_STATUS_{k} {v}" for k, v in STATUS_BITS.items()
+               if governor or k != "INVALID_LIMIT"])
+
+
+def _guard(law, U: str, exprs: dict, held: str) -> list[str]:
+    """The step's plausibility checks (:func:`input_checks`), then the hold (return
+    ``held``, nothing advanced) and the setpoint's clamp."""
+    out = ["    /* the inputs' plausibility (README: defined behaviour) */"]
+    for c in input_checks(law):
+        v = exprs[c.column]
+        conds = [f"isfinite({v})"]
+        if math.isfinite(c.low):
+            conds.append(f"{v} {'>' if c.low_open else '>='} {_r(c.low)}")
+        if math.isfinite(c.high):
+            conds.append(f"{v} <= {_r(c.high)}")
+        out.append(f"    if (!({' && '.join(conds)})) status |= {U}_STATUS_{c.status};"
+                   f"  /* {c.name}: {c.why} */")
+    low, high = setpoint_range(law)
+    out += ["    s->status = status;",
+            f"    if (status) return {held};  /* hold: nothing advanced */",
+            f"    if (setpoint < {U}_SETPOINT_LOW || setpoint > {U}_SETPOINT_HIGH) {{",
+            f"        setpoint = setpoint < {U}_SETPOINT_LOW ? {U}_SETPOINT_LOW : "
+            f"{U}_SETPOINT_HIGH;",
+            f"        s->status = {U}_STATUS_SETPOINT_CLAMPED;", "    }"]
+    del low, high
+    return out
+
+
 def _position_c(p: PositionLaw) -> tuple[str, str]:
     law, L = p.law, p.loop
     U = L.upper()
@@ -303,6 +519,7 @@ def _position_c(p: PositionLaw) -> tuple[str, str]:
     lo, hi = law.limits
     fixed = getattr(law, "fixed_bias", None) if scheduled else None
     mname = c_identifier(p.measurement)
+    sp_low, sp_high = setpoint_range(p)
     # ---- header
     meas = [f"    turboctl_real {mname};  /* LVDT signal [V] (after the demodulation "
             f"filter) */"]
@@ -316,13 +533,21 @@ def _position_c(p: PositionLaw) -> tuple[str, str]:
          f"#define {U}_SAMPLE_TIME {_lit(law.sample_time)}",
          "/* the command's limits [A] */",
          f"#define {U}_COMMAND_LOW {_lit(lo)}", f"#define {U}_COMMAND_HIGH {_lit(hi)}",
-         f"#define {U}_NSTATES {nstates}", "",
+         f"#define {U}_NSTATES {nstates}",
+         f"/* the setpoint's declared range [{p.reference_unit}]: a setpoint outside is "
+         f"clamped to it */",
+         f"#define {U}_SETPOINT_LOW {_lit(sp_low)}",
+         f"#define {U}_SETPOINT_HIGH {_lit(sp_high)}",
+         *_status_defines(U, False), "",
          "typedef struct {", *meas, f"}} {L}_measurements;", "",
          "/* owned by the caller; set by the init functions, advanced by the step */",
          "typedef struct {",
          f"    turboctl_real x[{max(nstates, 1)}];  /* controller states"
          + (" (the last: the integral)" if integ else "") + " */",
          "    int clamped;  /* 1 when a scheduling input was outside its grid (clamped) */",
+         "    turboctl_real command;  /* the last valid command [A] (held on invalid "
+         "input) */",
+         f"    int status;  /* the last step's {U}_STATUS_ bits */",
          f"}} {L}_state;", "",
          "/* at rest: every state zero (the command is the bias at zero error) */",
          f"void {L}_init({L}_state *s);"]
@@ -337,8 +562,8 @@ def _position_c(p: PositionLaw) -> tuple[str, str]:
           f"turboctl_real setpoint);", "",
           "#ifdef __cplusplus", "}", "#endif", f"#endif /* TURBOCTL_{U}_H */", ""]
     # ---- source
-    c = [_banner(f"ECU law of the {L} loop.", p.source), f'#include "turboctl_{L}.h"', "",
-         _C_PRELUDE]
+    c = [_banner(f"ECU law of the {L} loop.", p.source), f'#include "turboctl_{L}.h"',
+         "#include <math.h>", "", _C_PRELUDE]
     if scheduled:
         axes = law.axes
         dims = len(axes)
@@ -386,20 +611,26 @@ def _position_c(p: PositionLaw) -> tuple[str, str]:
               "    return 0;", "}", ""]
     c += [f"void {L}_init({L}_state *s)", "{", "    int i;",
           f"    for (i = 0; i < {max(nstates, 1)}; i++) s->x[i] = TC_R(0.0);",
-          "    s->clamped = 0;", "}", ""]
+          "    s->clamped = 0;",
+          f"    s->command = {_r(held_command(p))};  /* the bias within the limits */",
+          "    s->status = 0;", "}", ""]
     bias_expr = _r(fixed) if fixed is not None else f"k[{idx['bias']}]"
     if integ:
         c += [f"void {L}_init_command({L}_state *s, turboctl_real command, "
               f"const {L}_measurements *m)", "{", "    turboctl_real k[NCOEF];",
               f"    {L}_init(s);", "    s->clamped = lookup(m, k);",
-              f"    s->x[{nstates - 1}] = {_r(law.sign)} * (command - {bias_expr});", "}", ""]
+              f"    s->x[{nstates - 1}] = {_r(law.sign)} * (command - {bias_expr});",
+              "    s->command = command;", "}", ""]
     sign = _r(law.sign)
     step = [f"turboctl_real {L}_step({L}_state *s, const {L}_measurements *m, "
             f"turboctl_real setpoint)", "{", "    turboctl_real k[NCOEF];",
-            "    turboctl_real e, v, cmd, bias;"]
+            "    turboctl_real e, v, cmd, bias;", "    int status = 0;"]
     if n:
         step.append(f"    turboctl_real xn[{n}];")
         step.append("    int i, j;")
+    exprs = {0: "setpoint", 1: f"m->{mname}"}
+    exprs.update({2 + i: f"m->{c_identifier(v[0])}" for i, v in enumerate(p.variables)})
+    step += _guard(p, U, exprs, "s->command")
     step += ["    s->clamped = lookup(m, k);",
              f"    bias = {bias_expr};",
              "    /* error [V]: the setpoint through the LVDT's gain and null, minus the "
@@ -435,7 +666,7 @@ def _position_c(p: PositionLaw) -> tuple[str, str]:
         step.append("    }")
     if n:
         step.append(f"    for (i = 0; i < {n}; i++) s->x[i] = xn[i];")
-    step += ["    return cmd;", "}", ""]
+    step += ["    s->command = cmd;", "    return cmd;", "}", ""]
     c += step
     return "\n".join(h), "\n".join(c)
 
@@ -453,6 +684,7 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
             "p3": "compressor delivery pressure P3", "T1": "engine inlet temperature T1"}
     n_states = law.nstates
     L, U = "governor", "GOVERNOR"
+    sp_low, sp_high = setpoint_range(g)
     meas = [f"    turboctl_real {c_identifier(s)};  /* {desc.get(s, s)} "
             f"[{units.get(s, 'SI')}] */" for s in sigs]
     limit_members = [f"    turboctl_real {c_identifier(n)}_limit;  /* "
@@ -470,7 +702,12 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
          "/* the fuel demand's limits [kg/s] */",
          f"#define {U}_FUEL_MIN {_lit(sel.fuel_limits[0])}",
          f"#define {U}_FUEL_MAX {_lit(sel.fuel_limits[1])}",
-         f"#define {U}_NSTATES {n_states}", f"#define {U}_NLOOPS {nq}", "",
+         f"#define {U}_NSTATES {n_states}", f"#define {U}_NLOOPS {nq}",
+         "/* the setpoint's declared range [rad/s] (up to the engine's PT overspeed "
+         "limit): a setpoint outside is clamped to it */",
+         f"#define {U}_SETPOINT_LOW {_lit(sp_low)}",
+         f"#define {U}_SETPOINT_HIGH {_lit(sp_high)}",
+         *_status_defines(U, True), "",
          "typedef struct {", *meas, f"}} {L}_measurements;", "",
          "/* owned by the caller. x: the loops' integrals [kg/s] ("
          + ", ".join(names) + "), the sensors (" + ", ".join(lagged) + "), the compensators ("
@@ -480,7 +717,11 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
          " * selected, after a step:", *sel_doc, " */", "typedef struct {",
          f"    turboctl_real x[{n_states}];", *limit_members,
          "    int selected;", "    int primed;  /* 0: the first step starts the sensors at "
-         "its measurements */", f"}} {L}_state;", "",
+         "its measurements */",
+         "    turboctl_real demand;  /* the last valid demand [kg/s] (held on invalid "
+         "input) */",
+         f"    int status;  /* the last step's {U}_STATUS_ bits */",
+         f"}} {L}_state;", "",
          "/* at rest: integrals zero (the demand is the bias), design limits; the sensors "
          "start at the first step's measurements */",
          f"void {L}_init({L}_state *s);",
@@ -523,7 +764,9 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
     c += [f"void {L}_init({L}_state *s)", "{", "    int i;",
           f"    for (i = 0; i < {n_states}; i++) s->x[i] = TC_R(0.0);"]
     c += [f"    s->{c_identifier(n)}_limit = {_r(g.limits[n])};" for n in names[1:]]
-    c += ["    s->selected = 0;", "    s->primed = 0;", "}", ""]
+    c += ["    s->selected = 0;", "    s->primed = 0;",
+          f"    s->demand = {_r(held_command(g))};  /* the bias within the fuel limits */",
+          "    s->status = 0;", "}", ""]
     c += [f"void {L}_init_at({L}_state *s, const {L}_measurements *m, turboctl_real demand)",
           "{", "    int i;", f"    {L}_init(s);",
           f"    for (i = 0; i < {nq}; i++) s->x[i] = demand - {_r(sel.bias)};"]
@@ -531,12 +774,13 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
         c.append(f"    s->x[{nq + k}] = m->{c_identifier(sig)};")
     for k, sig in enumerate(compensated):
         c.append(f"    s->x[{nq + len(lagged) + k}] = m->{c_identifier(sig)};")
-    c += ["    s->primed = 1;", "}", ""]
+    c += ["    s->primed = 1;", "    s->demand = demand;", "}", ""]
     # step
     st = [f"turboctl_real {L}_step({L}_state *s, const {L}_measurements *m, "
           f"turboctl_real setpoint)", "{",
           f"    turboctl_real e[{nq}], w[{nq}];",
-          "    turboctl_real lowest, chosen, bounded, w_out;", "    int loop, index, held;"]
+          "    turboctl_real lowest, chosen, bounded, w_out;", "    int loop, index, held;",
+          "    int status = 0;"]
     for sig in sigs:
         st.append(f"    turboctl_real seen_{c_identifier(sig)};")
     if s is not None or gov is not None:
@@ -545,6 +789,11 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
         st.append("    turboctl_real accel, decel;")
     if gov is not None:
         st.append("    turboctl_real gain_factor, kp_0, ki_0;")
+    exprs = {0: "setpoint"}
+    exprs.update({1 + k: f"m->{c_identifier(sig)}" for k, sig in enumerate(sigs)})
+    exprs.update({1 + len(sigs) + k: f"s->{c_identifier(n)}_limit"
+                  for k, n in enumerate(names[1:])})
+    st += _guard(g, U, exprs, "s->demand")
     st += ["    if (!s->primed) {  /* the sensors start at the first measurements */"]
     st += [f"        s->x[{nq + k}] = m->{c_identifier(sig)};" for k, sig in enumerate(lagged)]
     st += [f"        s->x[{nq + len(lagged) + k}] = m->{c_identifier(sig)};"
@@ -657,7 +906,7 @@ def _governor_c(g: GovernorLaw) -> tuple[str, str]:
                   f"({ki_c} * e[{k}] + (w_out - w[{k}]) / {_r(tt)});")
         st.append(f"    else s->x[{k}] = s->x[{k}] + {_r(dt)} * ({ki_c} * e[{k}] + "
                   f"(w_out - {_r(sel.bias)} - s->x[{k}]) / {_r(tt)});")
-    st += ["    s->selected = index;", "    return w_out;", "}", ""]
+    st += ["    s->selected = index;", "    s->demand = w_out;", "    return w_out;", "}", ""]
     c += st
     return "\n".join(h), "\n".join(c)
 
@@ -706,8 +955,12 @@ def test_vectors(law, samples: int = 2000, seed: int = 15) -> np.ndarray:
         return _governor_inputs(law, samples, rng)
     el = law.law.laws.flat[0] if isinstance(law.law, ScheduledEcuLaw) else law.law
     kref, null = el.reference_gain, el.reference_null
-    # setpoints around the null, measurement a lagging first-order "plant" with noise
-    levels = null * np.array([1.0, 1.6, 0.5, 1.2, 1.0, 2.5, 0.2, 1.1])
+    # setpoints around the null, measurement a lagging first-order "plant" with noise;
+    # inside the setpoint's declared range (the stroke: outside it the C clamps, a
+    # behaviour of its own, tested apart)
+    low, high = setpoint_range(law)
+    levels = np.clip(null * np.array([1.0, 1.6, 0.5, 1.2, 1.0, 2.5, 0.2, 1.1]),
+                     low + 0.02 * (high - low), high - 0.02 * (high - low))
     seg = max(samples // len(levels), 1)
     sp = levels[np.minimum(k // seg, len(levels) - 1)]
     pos = np.empty(samples)
@@ -987,11 +1240,13 @@ def _ctypes_structs(law, real):
         meas = [(c_identifier(s), real) for s in sel.signal_names]
         state = ([("x", real * law.law.nstates)]
                  + [(f"{c_identifier(n)}_limit", real) for n in sel.names[1:]]
-                 + [("selected", ctypes.c_int), ("primed", ctypes.c_int)])
+                 + [("selected", ctypes.c_int), ("primed", ctypes.c_int),
+                    ("demand", real), ("status", ctypes.c_int)])
     else:
         meas = [(c_identifier(law.measurement), real)] + [
             (c_identifier(v[0]), real) for v in law.variables]
-        state = [("x", real * max(law.law.nstates, 1)), ("clamped", ctypes.c_int)]
+        state = [("x", real * max(law.law.nstates, 1)), ("clamped", ctypes.c_int),
+                 ("command", real), ("status", ctypes.c_int)]
 
     class Measurements(ctypes.Structure):
         _fields_ = meas
@@ -1052,6 +1307,11 @@ class CLaw:
         u = self._step(self._ref(self.state), self._ref(self.meas), float(row[0]))
         flag = self.state.selected if isinstance(self.law, GovernorLaw) else self.state.clamped
         return float(u), int(flag)
+
+    @property
+    def status(self) -> int:
+        """The last step's status bits (:data:`STATUS_BITS`)."""
+        return int(self.state.status)
 
     def run(self, inputs) -> tuple[np.ndarray, np.ndarray]:
         """From init, over every row: commands and flags."""
