@@ -157,3 +157,16 @@ def test_the_ranges_are_the_declared_ones():
     assert ce.setpoint_range(ce.position_law("fcu")) == (0.0, fcu.params.metering_contour_end)
     lvdt = ce.input_checks(ce.position_law("igv"))[1]
     assert lvdt.low < -3.0 and lvdt.high > 3.0  # +-3 V over the stroke, plus the margin
+
+
+def test_readme_states_the_behaviour_and_every_check():
+    law = ce.position_law("igv")
+    text = ce.readme(law, 100)
+    assert "## Invalid inputs: defined behaviour" in text
+    for c in ce.input_checks(law):
+        assert f"| {c.name} |" in text and f"IGV_STATUS_{c.status}" in text
+    h = ce.generate(law)["turboctl_igv.h"]
+    for k, v in ce.STATUS_BITS.items():
+        if k != "INVALID_LIMIT":
+            assert f"#define IGV_STATUS_{k} {v}" in h
+    assert "#define IGV_SETPOINT_HIGH 0.06" in h
