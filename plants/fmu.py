@@ -393,8 +393,8 @@ def _model_description(model: Plant, variables: list[_Variable], ident: str,
         "variableNamingConvention": "structured",
         "numberOfEventIndicators": "0",
     })
-    common = {"modelIdentifier": ident, "canGetAndSetFMUstate": "false",
-              "canSerializeFMUstate": "false", "providesDirectionalDerivative": "true",
+    common = {"modelIdentifier": ident, "canGetAndSetFMUstate": "true",
+              "canSerializeFMUstate": "true", "providesDirectionalDerivative": "true",
               "canNotUseMemoryManagementFunctions": "false"}
     me = ET.SubElement(root, "ModelExchange", {**common,
                                                 # the domain is checked there

@@ -356,3 +356,110 @@ def test_the_sources_in_the_fmu_rebuild_it(fmus, tmp_path):
     lib = ctypes.CDLL(str(library))
     lib.fmi2GetVersion.restype = ctypes.c_char_p
     assert lib.fmi2GetVersion() == b"2.0"
+
+
+# ------------------------------------------------------------------------------------------
+# FMU state save and restore (fmi2GetFMUstate / SetFMUstate / FreeFMUstate, serialized):
+# the reference is the FMU's own first run from the saved state, which the restored run
+# must repeat bit for bit (the FMU's future depends on nothing the state leaves out).
+
+
+def _open(path, kind, name="s"):
+    from fmpy.fmi2 import FMU2Slave
+
+    md = fmpy.read_model_description(str(path))
+    unzipped = fmpy.extract(str(path))
+    cls, what = (FMU2Slave, md.coSimulation) if kind == "cs" else (FMU2Model,
+                                                                   md.modelExchange)
+    fmu = cls(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=what.modelIdentifier,
+              instanceName=name)
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    return md, fmu, unzipped
+
+
+def _run_cs(fmu, vr, t0, steps=40, h=2e-4):
+    """A current step then ``steps`` communication steps: the piston position and
+    chamber pressure after each."""
+    fmu.setReal([vr["inputs.current"]], [0.36])
+    out = []
+    for k in range(steps):
+        fmu.doStep(currentCommunicationPoint=t0 + k * h, communicationStepSize=h)
+        out.append(fmu.getReal([vr["outputs.piston_position"], vr["states.pressure_a"]]))
+    return np.array(out)
+
+
+def test_model_description_declares_the_fmu_state(fmus):
+    md = fmpy.read_model_description(str(fmus["igv"]))
+    for el in (md.modelExchange, md.coSimulation):
+        assert el.canGetAndSetFMUstate and el.canSerializeFMUstate
+
+
+def test_cosimulation_state_saved_and_restored_repeats_the_run(fmus):
+    md, fmu, unzipped = _open(fmus["igv"], "cs")
+    try:
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        h = 2e-4
+        for k in range(10):  # move away from the initial steady state first
+            fmu.setReal([vr["inputs.current"]], [0.32])
+            fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+        t0 = 10 * h
+        state = fmu.getFMUstate()
+        blob = fmu.serializeFMUstate(state)
+        first = _run_cs(fmu, vr, t0)
+        assert np.ptp(first[:, 0]) > 0  # the run moves the piston
+        fmu.setFMUstate(state)
+        again = _run_cs(fmu, vr, t0)
+        np.testing.assert_array_equal(again, first)
+        # the input set before the save is restored too (0.32, not the run's 0.36)
+        fmu.setFMUstate(state)
+        assert fmu.getReal([vr["inputs.current"]]) == [0.32]
+        # serialized, de-serialized into a new state: the same run again
+        restored = fmu.deSerializeFMUstate(blob)
+        fmu.setFMUstate(restored)
+        np.testing.assert_array_equal(_run_cs(fmu, vr, t0), first)
+        fmu.freeFMUstate(restored)
+        fmu.freeFMUstate(state)
+        with pytest.raises(FMICallException, match="fmi2DeSerializeFMUstate"):
+            fmu.deSerializeFMUstate(blob[:-1])
+        fmu.terminate()
+        fmu.freeInstance()
+    finally:
+        shutil.rmtree(unzipped, ignore_errors=True)
+
+
+def test_model_exchange_state_restores_states_inputs_and_derivatives(fmus):
+    md, fmu, unzipped = _open(fmus["igv"], "me")
+    try:
+        vr = {v.name: v.valueReference for v in md.modelVariables}
+        plant = plants.load("igv")
+        nx = plant.nstates
+        fmu.enterContinuousTimeMode()
+        buf = (c_double * nx)()
+        fmu.getContinuousStates(buf, nx)
+        x0 = np.array(buf)
+        fmu.setTime(0.001)
+        state = fmu.getFMUstate()
+        der0 = (c_double * nx)()
+        fmu.getDerivatives(der0, nx)
+        # change everything the state holds
+        moved = x0 * (1.0 + 1e-3)
+        fmu.setContinuousStates((c_double * nx)(*moved), nx)
+        fmu.setReal([vr["inputs.current"]], [0.5])
+        fmu.setTime(0.002)
+        fmu.setFMUstate(state)
+        back = (c_double * nx)()
+        fmu.getContinuousStates(back, nx)
+        np.testing.assert_array_equal(np.array(back), x0)
+        der = (c_double * nx)()
+        fmu.getDerivatives(der, nx)
+        np.testing.assert_array_equal(np.array(der), np.array(der0))
+        assert fmu.getReal([vr["inputs.current"]]) == [float(md.modelVariables[
+            vr["inputs.current"]].start)]
+        fmu.freeFMUstate(state)
+        fmu.terminate()
+        fmu.freeInstance()
+    finally:
+        shutil.rmtree(unzipped, ignore_errors=True)

@@ -442,21 +442,111 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
     (void)vr; (void)v; return none_of_type((Instance *)c, n, "String");
 }
 
-static fmi2Status no_fmu_state(fmi2Component c) {
-    logmsg((Instance *)c, fmi2Error, "getting and setting the FMU state is not supported");
-    return fmi2Error;
+/* ------------------------------------------------------------------- the FMU state */
+
+/* Everything that decides the FMU's future: every real (states, inputs, parameters,
+   the co-simulation step; derivatives and outputs are recomputed from them), the time
+   and the mode. The work arrays are scratch, recomputed at every call. */
+typedef struct {
+    unsigned magic;
+    double r[NR];
+    double time;
+    int mode;
+} Snapshot;
+
+#define SNAPSHOT_MAGIC 0x74634653u  /* "tcFS" */
+/* a serialized state: the GUID (the same model) then the snapshot */
+#define SERIAL_GUID_LEN (sizeof(MODEL_GUID))
+#define SERIAL_SIZE (SERIAL_GUID_LEN + sizeof(Snapshot))
+
+static void take(Instance *c, Snapshot *s) {
+    s->magic = SNAPSHOT_MAGIC;
+    memcpy(s->r, c->r, sizeof(c->r));
+    s->time = c->time;
+    s->mode = (int)c->mode;
 }
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { (void)s; return no_fmu_state(c); }
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { (void)s; return no_fmu_state(c); }
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { (void)s; return no_fmu_state(c); }
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) {
-    (void)s; (void)n; return no_fmu_state(c);
+
+fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *state) {
+    Instance *c = (Instance *)comp;
+    Snapshot *s;
+    if (!state) { logmsg(c, fmi2Error, "fmi2GetFMUstate: no state pointer"); return fmi2Error; }
+    s = (Snapshot *)*state;
+    if (!s) {  /* a new one; else the one given is overwritten (FMI 2.0, 2.1.8) */
+        s = (Snapshot *)c->cb->allocateMemory(1, sizeof(Snapshot));
+        if (!s) { logmsg(c, fmi2Error, "fmi2GetFMUstate: out of memory"); return fmi2Error; }
+    } else if (s->magic != SNAPSHOT_MAGIC) {
+        logmsg(c, fmi2Error, "fmi2GetFMUstate: not a state of this FMU");
+        return fmi2Error;
+    }
+    take(c, s);
+    *state = s;
+    return fmi2OK;
 }
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n) {
-    (void)s; (void)b; (void)n; return no_fmu_state(c);
+
+fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate state) {
+    Instance *c = (Instance *)comp;
+    const Snapshot *s = (const Snapshot *)state;
+    if (!s || s->magic != SNAPSHOT_MAGIC) {
+        logmsg(c, fmi2Error, "fmi2SetFMUstate: not a state of this FMU");
+        return fmi2Error;
+    }
+    memcpy(c->r, s->r, sizeof(c->r));
+    c->time = s->time;
+    c->mode = (Mode)s->mode;
+    c->dirty = 1;
+    return fmi2OK;
 }
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s) {
-    (void)s; (void)b; (void)n; return no_fmu_state(c);
+
+fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *state) {
+    Instance *c = (Instance *)comp;
+    if (!state || !*state) return fmi2OK;
+    ((Snapshot *)*state)->magic = 0;  /* a freed state is refused if passed again */
+    c->cb->freeMemory(*state);
+    *state = NULL;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate state, size_t *n) {
+    (void)comp; (void)state;
+    *n = SERIAL_SIZE;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate state, fmi2Byte b[], size_t n) {
+    Instance *c = (Instance *)comp;
+    const Snapshot *s = (const Snapshot *)state;
+    if (!s || s->magic != SNAPSHOT_MAGIC) {
+        logmsg(c, fmi2Error, "fmi2SerializeFMUstate: not a state of this FMU");
+        return fmi2Error;
+    }
+    if (n < SERIAL_SIZE) {
+        logmsg(c, fmi2Error, "fmi2SerializeFMUstate: %u bytes given, %u needed", (unsigned)n,
+               (unsigned)SERIAL_SIZE);
+        return fmi2Error;
+    }
+    memcpy(b, MODEL_GUID, SERIAL_GUID_LEN);
+    memcpy(b + SERIAL_GUID_LEN, s, sizeof(Snapshot));
+    return fmi2OK;
+}
+
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte b[], size_t n, fmi2FMUstate *state) {
+    Instance *c = (Instance *)comp;
+    Snapshot *s;
+    unsigned magic = 0;
+    if (n == SERIAL_SIZE) memcpy(&magic, b + SERIAL_GUID_LEN, sizeof magic);
+    if (n != SERIAL_SIZE || memcmp(b, MODEL_GUID, SERIAL_GUID_LEN) != 0 || magic != SNAPSHOT_MAGIC) {
+        logmsg(c, fmi2Error, "fmi2DeSerializeFMUstate: not a serialized state of this FMU "
+               "(%u bytes, %u expected; or another model's GUID)", (unsigned)n, (unsigned)SERIAL_SIZE);
+        return fmi2Error;
+    }
+    s = (Snapshot *)*state;
+    if (!s) {
+        s = (Snapshot *)c->cb->allocateMemory(1, sizeof(Snapshot));
+        if (!s) { logmsg(c, fmi2Error, "fmi2DeSerializeFMUstate: out of memory"); return fmi2Error; }
+    }
+    memcpy(s, b + SERIAL_GUID_LEN, sizeof(Snapshot));
+    *state = s;
+    return fmi2OK;
 }
 
 /* d(unknown) = d(unknown)/d(known) * dv(known): the forward derivative of the same graph;
