@@ -364,16 +364,35 @@ def test_the_sources_in_the_fmu_rebuild_it(fmus, tmp_path):
 # must repeat bit for bit (the FMU's future depends on nothing the state leaves out).
 
 
-def _open(path, kind, name="s"):
-    from fmpy.fmi2 import FMU2Slave
+def _open(path, kind, name="s", messages=None):
+    """An instance of the FMU, initialized, with a logger of its own that collects the
+    messages (FMPy's default callbacks go through a process-wide logger proxy that an
+    earlier ``simulate_fmu(logger=...)`` may have left pointing at a freed callback)."""
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (
+        FMU2Slave,
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
 
+    def logger(component, instance, status, category, message):
+        if messages is not None:
+            messages.append(message.decode())
+
+    callbacks = fmi2CallbackFunctions()
+    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     md = fmpy.read_model_description(str(path))
     unzipped = fmpy.extract(str(path))
     cls, what = (FMU2Slave, md.coSimulation) if kind == "cs" else (FMU2Model,
                                                                    md.modelExchange)
     fmu = cls(guid=md.guid, unzipDirectory=unzipped, modelIdentifier=what.modelIdentifier,
               instanceName=name)
-    fmu.instantiate()
+    fmu.instantiate(callbacks=callbacks)
+    fmu.keep_alive = (callbacks, logger)  # the C side holds pointers to both
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
@@ -398,7 +417,8 @@ def test_model_description_declares_the_fmu_state(fmus):
 
 
 def test_cosimulation_state_saved_and_restored_repeats_the_run(fmus):
-    md, fmu, unzipped = _open(fmus["igv"], "cs")
+    messages = []
+    md, fmu, unzipped = _open(fmus["igv"], "cs", messages=messages)
     try:
         vr = {v.name: v.valueReference for v in md.modelVariables}
         h = 2e-4
@@ -424,6 +444,7 @@ def test_cosimulation_state_saved_and_restored_repeats_the_run(fmus):
         fmu.freeFMUstate(state)
         with pytest.raises(FMICallException, match="fmi2DeSerializeFMUstate"):
             fmu.deSerializeFMUstate(blob[:-1])
+        assert "not a serialized state of this FMU" in messages[-1]
         fmu.terminate()
         fmu.freeInstance()
     finally:

@@ -52,16 +52,24 @@ typedef struct {
 } Instance;
 
 static void logmsg(Instance *c, fmi2Status status, const char *fmt, ...) {
-    char buf[1024];
+    char buf[1024], esc[2048];
+    size_t i, j = 0;
     va_list ap;
     if (!c || !c->cb || !c->cb->logger) return;
     va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
+    /* the message is the logger's format, without arguments ('%' doubled): an importer
+       that formats it and one that shows it as it is (a ctypes logger) read the same */
+    for (i = 0; buf[i] && j + 2 < sizeof esc; i++) {
+        if (buf[i] == '%') esc[j++] = '%';
+        esc[j++] = buf[i];
+    }
+    esc[j] = 0;
     /* errors are always reported; anything else only with debug logging on */
     if (status >= fmi2Error || c->logging)
         c->cb->logger(c->cb->componentEnvironment, c->name, status,
-                      status >= fmi2Error ? "logStatusError" : "logAll", "%s", buf);
+                      status >= fmi2Error ? "logStatusError" : "logAll", esc);
 }
 
 /* ----------------------------------------------------------------- the CasADi graph */
