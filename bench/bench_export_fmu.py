@@ -1,6 +1,7 @@
 """Benchmark: a plant's FMU simulated through FMPy against ``plant.simulate``.
 
-For each plant: the export time (CasADi code generation + gcc -O2, then from the disk
+For each plant: the export time (CasADi code generation + gcc at the export's default
+-O1, or the level given as ``-O0``/``-O2`` on the command line; then from the disk
 cache), and the wall time of the same current (fuel-flow) step simulated by
 
 - ``plant.simulate`` (CVODES through CasADi, exact Jacobian),
@@ -14,8 +15,9 @@ largest relative output difference of each FMU run (see tests/test_export_fmu.py
 the definition; here the sample at the step instant is left out). Ratios above 1 mean
 the FMU path is slower.
 
-Run: ``python bench/bench_export_fmu.py [igv fcu engine ...]`` (default: igv fcu engine;
-the engine's first export compiles for about 30 s of CPU, the turboshaft's for minutes)
+Run: ``python bench/bench_export_fmu.py [-O0|-O1|-O2] [igv fcu engine ...]`` (default:
+igv fcu engine at -O1; the engine's first export compiles for about 19 s of CPU at
+-O1, 6 s at -O0, 51 s at -O2; the turboshaft's 19 s at -O1, 8 s at -O0)
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from _common import best_of  # noqa: E402
 
 import plants  # noqa: E402
-from plants.fmu import write_fmu  # noqa: E402
+from plants.fmu import DEFAULT_OPTIMIZATION, OPTIMIZATION_LEVELS, write_fmu  # noqa: E402
 
 #: plant -> (input stepped, value after the step, duration [s])
 STEPS = {
@@ -44,15 +46,15 @@ STEPS = {
 RTOL = 1e-6
 
 
-def run(name: str, folder: Path) -> None:
+def run(name: str, folder: Path, optimization: str = DEFAULT_OPTIMIZATION) -> None:
     import fmpy
 
     inp, value, duration = STEPS[name]
     path = folder / f"{name}.fmu"
     t0 = time.perf_counter()
-    write_fmu(name, path)
+    write_fmu(name, path, optimization=optimization)
     first = time.perf_counter() - t0
-    cached, _ = best_of(lambda: write_fmu(name, path), repeat=1)
+    cached, _ = best_of(lambda: write_fmu(name, path, optimization=optimization), repeat=1)
     plant = plants.load(name)
     u0 = plant.nominal_inputs()[plant.input_index(inp)]
     t = np.linspace(0.0, duration, 101)
@@ -88,7 +90,7 @@ def run(name: str, folder: Path) -> None:
                 worst = max(worst, float(np.max(np.abs(result[o][keep] - reference)) / peak))
         return worst
 
-    print(f"{name:10s} export {first:6.1f} s first, {cached:5.2f} s cached | "
+    print(f"{name:10s} {optimization} export {first:6.1f} s first, {cached:5.2f} s cached | "
           f"{duration * 1e3:5.0f} ms step: simulate {py_s * 1e3:7.1f} ms, "
           f"FMPy ME {me_s * 1e3:7.1f} ms (x{me_s / py_s:5.2f}, err {error(me):.1e}), "
           f"FMPy CS {cs_s * 1e3:7.1f} ms (x{cs_s / py_s:5.2f}, err {error(cs):.1e})",
@@ -96,10 +98,11 @@ def run(name: str, folder: Path) -> None:
 
 
 def main(argv: list[str]) -> int:
-    names = argv or ["igv", "fcu", "engine"]
+    levels = [a for a in argv if a in OPTIMIZATION_LEVELS]
+    names = [a for a in argv if a not in OPTIMIZATION_LEVELS] or ["igv", "fcu", "engine"]
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
-            run(name, Path(tmp))
+            run(name, Path(tmp), levels[-1] if levels else DEFAULT_OPTIMIZATION)
     return 0
 
 
