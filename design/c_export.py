@@ -1211,8 +1211,8 @@ def build_library(files: dict, name: str, *, float_build: bool = False,
     """Compile the exported ``files`` (``{file name: text}``) into a shared library with
     ``cflags`` (default :data:`CFLAGS`: ``-std=c99 -Wall -Wextra -Werror -pedantic -O2``)
     plus ``-DTURBOCTL_FLOAT`` when ``float_build``, cached in
-    :func:`plants.compiled.cache_folder` under a key of the sources, flags and compiler
-    version (written under a temporary name and renamed: concurrent runs are safe).
+    :func:`plants.compiled.cache_folder` under a key of the C sources (the ``.c`` and
+    ``.h`` files; not the vectors or the README), flags and compiler version (written under a temporary name and renamed: concurrent runs are safe).
 
     Returns
     -------
@@ -1242,7 +1242,8 @@ def build_library(files: dict, name: str, *, float_build: bool = False,
                                  timeout=60).stdout.splitlines()[:1]
     except (OSError, subprocess.SubprocessError) as exc:
         raise DesignError(f"C export: the compiler {cc} does not run ({exc})") from None
-    blob = json.dumps([sorted(files.items()), flags, version]).encode()
+    sources = sorted((k, v) for k, v in files.items() if k.endswith((".c", ".h")))
+    blob = json.dumps([sources, flags, version]).encode()  # the library's inputs only
     key = hashlib.sha256(blob).hexdigest()[:20]
     folder = cache_folder() / "c_export"
     library = folder / f"turboctl_{name}{'_float' if float_build else ''}-{key}.so"
@@ -1250,7 +1251,7 @@ def build_library(files: dict, name: str, *, float_build: bool = False,
         return library
     folder.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as build:
-        for fname, text in files.items():
+        for fname, text in sources:
             Path(build, fname).write_text(text, encoding="utf-8")
         out = Path(build, "lib.so")
         proc = subprocess.run([cc, *flags, "-o", str(out), f"turboctl_{name}.c", "-lm"],

@@ -25,6 +25,8 @@ as one ``.fmu`` file for a hardware-in-the-loop rig or any FMI importer:
   for its nominal state (the EHSA piston) keep their start values (``initial="exact"``),
   the others are iteration variables (``initial="approx"``, started from the Python
   steady state at the exported parameters).
+- **FMU state**: ``fmi2GetFMUstate``/``fmi2SetFMUstate``/``fmi2FreeFMUstate`` save and
+  restore every real, the time and the mode; serialized with the model's GUID.
 - **Co-Simulation** embeds the fixed-step RODAS3 of
   :func:`plants.integration.rosenbrock_integrator` (same coefficients), the inputs held
   over each communication step, in equal steps no longer than ``solver.step_size``.

@@ -40,7 +40,8 @@ from plants import fmu as plant_fmu  # noqa: E402
 pytestmark = [
     pytest.mark.skipif(shutil.which("gcc") is None and shutil.which("cc") is None,
                        reason="no C compiler"),
-    pytest.mark.xdist_group("fmu"),
+    # its own group: the FMUs here share nothing with tests/test_export_fmu.py's
+    pytest.mark.xdist_group("fmu_big"),
 ]
 
 #: the optimization level of the CasADi C in these tests (the export's default is -O2)

@@ -16,6 +16,8 @@
  * in equal steps no longer than the parameter solver.step_size.
  * The physical domain (plant.domain) is checked after initialization and every accepted
  * step (fmi2CompletedIntegratorStep, each RODAS3 step).
+ * FMU state: fmi2GetFMUstate/SetFMUstate/FreeFMUstate save and restore every real, the
+ * time and the mode (a Snapshot); serialized as the model's GUID and the snapshot.
  */
 
 #include <math.h>
