@@ -1212,7 +1212,8 @@ def build_library(files: dict, name: str, *, float_build: bool = False,
     ``cflags`` (default :data:`CFLAGS`: ``-std=c99 -Wall -Wextra -Werror -pedantic -O2``)
     plus ``-DTURBOCTL_FLOAT`` when ``float_build``, cached in
     :func:`plants.compiled.cache_folder` under a key of the C sources (the ``.c`` and
-    ``.h`` files; not the vectors or the README), flags and compiler version (written under a temporary name and renamed: concurrent runs are safe).
+    ``.h`` files; not the vectors or the README), flags and compiler version (written
+    under a temporary name and renamed: concurrent runs are safe).
 
     Returns
     -------
