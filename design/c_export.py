@@ -30,6 +30,7 @@ written out statement by statement in the same order.
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import json
 import math
@@ -266,11 +267,17 @@ class InputCheck:
                 and v <= self.high)
 
 
-def _plant_range(plant_name: str, signal: str):
+@functools.cache
+def _plant_range(plant_name: str, signal: str, travel_parameter: str | None = None):
+    """A shipped plant's declared range of ``signal`` (low, high; None: open), and the
+    value of ``travel_parameter`` (None without one)."""
     import plants
 
-    s = plants.load(plant_name).signal(signal)
-    return s.low, s.high
+    plant = plants.load(plant_name)
+    s = plant.signal(signal)
+    travel = (None if travel_parameter is None
+              else float(getattr(plant.params, travel_parameter)))
+    return s.low, s.high, travel
 
 
 def setpoint_range(law) -> tuple[float, float]:
@@ -290,11 +297,9 @@ def setpoint_range(law) -> tuple[float, float]:
     from .registry import loop_definition
 
     d = loop_definition(law.loop)
-    plant = plants.load(d.plant)
-    s = plant.signal(d.output)
-    travel = d.travel(plant)
-    low = 0.0 if s.low is None else float(s.low)
-    high = low + travel if s.high is None else float(s.high)
+    s_low, s_high, travel = _plant_range(d.plant, d.output, d.travel_parameter)
+    low = 0.0 if s_low is None else float(s_low)
+    high = low + (1.0 if travel is None else travel) if s_high is None else float(s_high)
     return low, high
 
 
@@ -312,7 +317,7 @@ def input_checks(law) -> list[InputCheck]:
     inf = math.inf
     if isinstance(law, GovernorLaw):
         sel = law.law.selection
-        t_low, t_high = _plant_range("engine", "ambient_temperature")
+        t_low, t_high, _ = _plant_range("engine", "ambient_temperature")
         margin = MEASUREMENT_MARGIN * (t_high - t_low)
         rules = {"pt_speed": (0.0, inf, False, "rad/s", "a spool does not turn backwards"),
                  "hp_speed": (0.0, inf, False, "rad/s", "a spool does not turn backwards"),
