@@ -22,6 +22,10 @@ _CACHE: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 def plant_functions(plant) -> dict:
     """The cache of compiled functions of ``plant`` (a dict kept while the plant lives;
     an empty throw-away dict for a plant that cannot be weakly referenced)."""
+    template = getattr(plant, "_template", None)
+    if template is not None and template.shared:
+        # a plant on a shared graph (plants.model.Plant.with_values): one cache for all
+        return template.functions
     try:
         return _CACHE.setdefault(plant, {})
     except TypeError:  # not weak-referenceable: no caching

@@ -11,6 +11,7 @@ so they cannot disagree.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -97,6 +98,16 @@ class DomainBound:
         return " and ".join(parts) + (f" ({self.reason})" if self.reason else "")
 
 
+def _is_symbolic(value) -> bool:
+    return isinstance(value, (ca.SX, ca.MX))
+
+
+def _number(value):
+    """A declaration's number: a float, or (building a template from traced parameters)
+    the expression of ``p`` it is."""
+    return value if _is_symbolic(value) else float(value)
+
+
 def _check_name(name: str, taken: set[str]) -> None:
     if not name.isidentifier() or "." in name:
         raise SignalError(f"signal name {name!r} must be an identifier without '.'")
@@ -139,7 +150,10 @@ class ModelBuilder:
         self.name = name
         self.description = description
         self.params = params
-        if isinstance(params, CompositeParameters):
+        traced = getattr(params, "_traced_vector", None)
+        if traced is not None:  # the template build: the parameters are the graph's symbols
+            self.p, self._p_sym = params, traced
+        elif isinstance(params, CompositeParameters):
             self.p, self._p_sym = params.symbolic()
         else:
             self.p, self._p_sym = type(params).symbolic()
@@ -182,12 +196,12 @@ class ModelBuilder:
         name = self._full(name)
         _check_name(name, root._taken[kind])
         root._taken[kind].add(name)
-        if not scale > 0:
+        if not _is_symbolic(scale) and not scale > 0:
             raise SignalError(f"{kind} {name!r}: scale must be > 0")
         from .units import display_unit  # the one display-unit policy
 
-        return Signal(name, unit, description, display_unit(unit, display), float(scale),
-                      float(nominal), low, high)
+        return Signal(name, unit, description, display_unit(unit, display), _number(scale),
+                      _number(nominal), low, high)
 
     def state(self, name: str, unit: str, description: str, *, scale: float,
               nominal: float = 0.0, display: str | None = None, low: float | None = None,
@@ -220,13 +234,13 @@ class ModelBuilder:
         import math
 
         root, name = self._root, self._full(name)
-        if not (math.isfinite(value) and value > 0):
+        if not _is_symbolic(value) and not (math.isfinite(value) and value > 0):
             raise SignalError(f"{name}: rated value must be a positive number")
         found = False
         for group in (root._states, root._inputs, root._outputs):  # every kind so named
             for k, (sig, sym) in enumerate(group):
                 if sig.name == name:
-                    group[k] = (dataclasses.replace(sig, rated=float(value)), sym)
+                    group[k] = (dataclasses.replace(sig, rated=_number(value)), sym)
                     found = True
         if not found:
             raise SignalError(f"set_rated: no signal {name!r}")
@@ -250,7 +264,7 @@ class ModelBuilder:
         unknown = [k for k in guesses if k not in root._taken["state"]]
         if unknown:
             raise SignalError(f"set_guess: unknown state {unknown[0]!r}")
-        root._states[:] = [(dataclasses.replace(sig, nominal=float(guesses[sig.name]))
+        root._states[:] = [(dataclasses.replace(sig, nominal=_number(guesses[sig.name]))
                             if sig.name in guesses else sig, sym)
                            for sig, sym in root._states]
 
@@ -276,7 +290,7 @@ class ModelBuilder:
             k = self._full(k)
             if k not in root._taken["state"]:
                 raise SignalError(f"hold_for_nominal: unknown state {k!r}")
-            root._hold[k] = float(v)
+            root._hold[k] = _number(v)
 
     def build(self, rebuild: Callable[[ParameterSet], Plant] | None = None) -> Plant:
         """Freeze the declarations into a :class:`Plant`."""
@@ -339,9 +353,12 @@ class Plant:
         self._rebuild = rebuild
         self.f_function = ca.Function("f", [x, u, p], [f], ["x", "u", "p"], ["xdot"])
         self.h_function = ca.Function("h", [x, u, p], [h], ["x", "u", "p"], ["y"])
-        self._p_value = params.vector()
+        # a template (built from traced parameters) has no numbers of its own
+        traced = getattr(params, "_traced_vector", None) is not None
+        self._p_value = None if traced else params.vector()
         self._nominal_state = None
         self.domain = tuple(domain)
+        self._template = None
 
     # ------------------------------------------------------------------ names
     @property
@@ -473,6 +490,8 @@ class Plant:
         return self._nominal_state.copy()
 
     def _solve_nominal_state(self) -> np.ndarray:
+        if self._template is not None and self._template.shared:
+            return self._template.nominal_state(self)
         x0 = np.array([s.nominal for s in self.states], dtype=float)
         held = [self.state_index(k) for k in self._hold]
         for k, v in self._hold.items():
@@ -518,6 +537,37 @@ class Plant:
         if self._rebuild is None:
             raise SignalError(f"plant {self.name!r} cannot be rebuilt with new parameters")
         return self._rebuild(params)
+
+    def with_values(self, params: Mapping | ParameterSet) -> Plant:
+        """The same plant with other parameter values on the same graph: "same graph,
+        new numbers".
+
+        The graph ``f(x, u, p)``, ``h(x, u, p)`` does not depend on the numbers, only the
+        declarations do (nominal guesses, ranges, held values: the builders compute them
+        from the numeric parameters). They are taken from the plant's template, built once
+        from traced parameters (:meth:`~plants.parameters.ParameterSet.traced`), in which
+        each of them is an expression of ``p``, evaluated here at the new numbers. The
+        returned plant shares the graph, its functions and, when no scale nor domain
+        bound depends on a parameter, every structural cache (the compiled fast path,
+        integrators, trim problems), so a sample of a Monte Carlo run substitutes numbers
+        only. Same values as :meth:`with_params` (tested to 1e-12); a plant whose builder
+        cannot be traced (a Python branch on a parameter value, a coupled plant) takes
+        :meth:`with_params`.
+
+        Parameters
+        ----------
+        params : mapping or ParameterSet
+            Overrides of this plant's parameters (checked as :meth:`with_params`
+            checks them), or a complete set.
+        """
+        if isinstance(params, (ParameterSet, CompositeParameters)):
+            new = params
+        else:
+            new = self.params.replace(params)
+        template = _template_of(self)
+        if template is None:
+            return self.with_params(new)
+        return template.realize(new, self._rebuild)
 
     def nlsys(self):
         """The plant as a python-control ``NonlinearIOSystem`` with the same signal names.
@@ -624,3 +674,156 @@ class Plant:
     def __repr__(self):
         return (f"<Plant {self.name!r}: {self.nstates} states, {self.ninputs} inputs, "
                 f"{self.noutputs} outputs>")
+
+
+# ------------------------------------------------------- same graph, new numbers
+#: the declaration fields a template evaluates from ``p`` (where the builder used a
+#: parameter's number)
+_SIGNAL_FIELDS = ("scale", "nominal", "low", "high", "rated")
+#: structural caches a template's plants share (plants.simulation's compiled fast path,
+#: integrators and output maps, keyed on the plant's __dict__)
+_SHARED_CACHES = ("_simulation", "_integrators", "_output_maps")
+_TEMPLATES: dict = {}
+
+
+class _Template:
+    """A plant built once from traced parameters: its graph, and its declarations as one
+    function ``metadata(p)`` (see :meth:`Plant.with_values`)."""
+
+    def __init__(self, plant: Plant):
+        self.plant = plant
+        exprs, self.slots = [], []
+        for group in ("states", "inputs", "outputs"):
+            for k, sig in enumerate(getattr(plant, group)):
+                for fld in _SIGNAL_FIELDS:
+                    v = getattr(sig, fld)
+                    if _is_symbolic(v):
+                        self.slots.append((group, k, fld))
+                        exprs.append(v)
+        for name, v in plant._hold.items():
+            if _is_symbolic(v):
+                self.slots.append(("hold", name, None))
+                exprs.append(v)
+        for k, bound in enumerate(plant.domain):
+            for fld in ("low", "high"):
+                if _is_symbolic(getattr(bound, fld)):
+                    self.slots.append(("domain", k, fld))
+                    exprs.append(getattr(bound, fld))
+        self.metadata = (ca.Function("metadata", [plant.p], [ca.vertcat(*exprs)])
+                         if exprs else None)
+        # scales shape the scaled ODE and the trim problems, domain bounds the domain
+        # checks: with either depending on p, each plant keeps its own caches
+        self.shared = not any(fld == "scale" or group == "domain"
+                              for group, _k, fld in self.slots)
+        self.caches = {name: {} for name in _SHARED_CACHES}
+        self.functions: dict = {}  # linearize.functions' cache of the shared graph
+        self._nominal = None
+
+    def realize(self, params, rebuild) -> Plant:
+        t = self.plant
+        values = (np.asarray(self.metadata(params.vector()), dtype=float).ravel()
+                  if self.metadata is not None else ())
+        groups = {g: list(getattr(t, g)) for g in ("states", "inputs", "outputs")}
+        hold = dict(t._hold)
+        domain = list(t.domain)
+        changes: dict = {}
+        for (group, k, fld), v in zip(self.slots, values):
+            v = float(v)
+            if group == "hold":
+                hold[k] = v
+            else:
+                changes.setdefault((group, k), {})[fld] = v
+        for (group, k), fields in changes.items():
+            if group == "domain":
+                domain[k] = dataclasses.replace(domain[k], **fields)
+                continue
+            sig = groups[group][k] = dataclasses.replace(groups[group][k], **fields)
+            if not (math.isfinite(sig.scale) and sig.scale > 0):
+                raise SignalError(f"{group[:-1]} {sig.name!r}: scale must be > 0")
+            if sig.rated is not None and not (math.isfinite(sig.rated) and sig.rated > 0):
+                raise SignalError(f"{sig.name}: rated value must be a positive number")
+        new = object.__new__(Plant)
+        new.__dict__.update(
+            name=t.name, description=t.description, params=params,
+            states=tuple(groups["states"]), inputs=tuple(groups["inputs"]),
+            outputs=tuple(groups["outputs"]), x=t.x, u=t.u, p=t.p, f=t.f, h=t.h,
+            _hold=hold, _rebuild=rebuild, f_function=t.f_function, h_function=t.h_function,
+            _p_value=params.vector(), _nominal_state=None, domain=tuple(domain),
+            _template=self)
+        if self.shared:
+            new.__dict__.update(self.caches)
+        return new
+
+    def nominal_state(self, plant: Plant) -> np.ndarray:
+        """:meth:`Plant.nominal_state` of a plant of this template: the same Newton solve
+        on one rootfinder whose parameters are the held values, the inputs and ``p``
+        (built once; the rebuild path substitutes the numbers into a new one)."""
+        t = self.plant
+        held = [t.state_index(k) for k in t._hold]
+        free = [i for i in range(t.nstates) if i not in held]
+        x0 = np.array([s.nominal for s in plant.states], dtype=float)
+        for k, v in plant._hold.items():
+            x0[plant.state_index(k)] = v
+        if not free:
+            return x0
+        scale = plant.state_scales()[free]
+        if self._nominal is None:
+            z = ca.SX.sym("z", len(free))
+            hv = ca.SX.sym("held", len(held))
+            xs = ca.SX.zeros(t.nstates, 1)
+            for j, i in enumerate(free):
+                xs[i] = z[j] * scale[j]
+            for j, i in enumerate(held):
+                xs[i] = hv[j]
+            fsub = ca.substitute(t.f, t.x, xs)
+            q = ca.vertcat(hv, t.u, t.p)
+            gscaled = ca.Function("gs", [z, q], [fsub[free] * 1.0 / ca.DM(scale)])
+            solver = ca.rootfinder("nominal", "newton", gscaled,
+                                   {"abstol": 1e-12, "max_iter": 200, "error_on_fail": False,
+                                    "show_eval_warnings": False})
+            self._nominal = (gscaled, solver)
+        gscaled, solver = self._nominal
+        q = np.concatenate([x0[held], plant.nominal_inputs(), plant._p_value])
+        zsol = np.asarray(solver(x0[free] / scale, q)).ravel()
+        res = np.abs(np.asarray(gscaled(zsol, q)).ravel())
+        if not np.all(np.isfinite(zsol)) or res.max() > 1e-6:
+            worst = free[int(np.argmax(res))]
+            raise SteadyStateError(
+                f"plant {plant.name!r}: nominal state did not converge; largest residual "
+                f"{res.max():.3g} in d({plant.state_names[worst]})/dt"
+            )
+        x = x0.copy()
+        x[free] = zsol * scale
+        return x
+
+
+def _template_of(plant: Plant) -> _Template | None:
+    """The template of ``plant``'s structure (built on first use, kept per builder and
+    plant name), or None when its builder cannot be traced."""
+    if plant._template is not None:
+        return plant._template
+    params = plant.params
+    if plant._rebuild is None or not isinstance(params, ParameterSet):
+        return None
+    cells = tuple(c.cell_contents if isinstance(c.cell_contents, (str, int, float)) else
+                  id(c.cell_contents) for c in (plant._rebuild.__closure__ or ()))
+    key = (plant._rebuild.__code__, cells, plant.name, type(params))
+    if key not in _TEMPLATES:
+        try:
+            built = plant._rebuild(type(params).traced())
+            template = _Template(built)
+        except Exception:  # a builder that branches on a number cannot be traced
+            template = None
+        if template is not None and not _same_structure(template.plant, plant):
+            template = None
+        _TEMPLATES[key] = template
+    return _TEMPLATES[key]
+
+
+def _same_structure(a: Plant, b: Plant) -> bool:
+    """Same signals (names, units) and dimensions: a template may stand for ``b``."""
+    def names(p):
+        return [(s.name, s.unit) for g in (p.states, p.inputs, p.outputs) for s in g]
+
+    return (names(a) == names(b) and a.p.numel() == b.p.numel()
+            and sorted(a._hold) == sorted(b._hold) and len(a.domain) == len(b.domain))

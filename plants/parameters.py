@@ -362,6 +362,17 @@ class ParameterSet:
         object.__setattr__(obj, "provenance", {})
         return obj, vec
 
+    @classmethod
+    def traced(cls):
+        """The :meth:`symbolic` instance marked for a builder to use as its own symbols:
+        a plant built from it (:class:`~plants.model.ModelBuilder`) has every numeric
+        use of a parameter (nominal guesses, ranges, held values) as an expression of
+        ``p`` (the "same graph, new numbers" template, :meth:`plants.model.Plant.
+        with_values`)."""
+        obj, vec = cls.symbolic()
+        object.__setattr__(obj, "_traced_vector", vec)
+        return obj
+
     # ------------------------------------------------------------------- listing
     def table(self) -> list[dict]:
         """One row a parameter: name, value (display unit), unit, provenance, source."""

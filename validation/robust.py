@@ -295,7 +295,7 @@ class _Evaluator:
         """``(loop, plant, op, point)`` of the sample ``values`` with ``controller``
         (default: the design's at the sample's point); ``op`` is None for the governor."""
         overrides, operating = self.uncertainty.realize(values, self.plant.params)
-        plant = self.plant.with_params(overrides)
+        plant = self.plant.with_values(overrides)
         point = self.point(operating)
         ctrl = controller if controller is not None else self.controller(point)
         if self.ctx.loop == "governor":
