@@ -44,7 +44,7 @@ from .elements import (
 )
 from .errors import ParameterError
 from .fluid import VACUUM_GAUGE_PRESSURE, HydraulicFluidParameters
-from .model import ModelBuilder, Plant
+from .model import ModelBuilder, Plant, clip_number
 from .output_table import declare_outputs
 from .parameters import parameter
 
@@ -244,7 +244,7 @@ def build_fcu(params: FcuParameters, name: str = "fcu") -> Plant:
     downstream = b.input("downstream_pressure", "Pa", "burner manifold pressure p3, gauge",
                          nominal=params.nominal_downstream_pressure, scale=1e6,
                          display="bar", low=0.0,
-                         high=5.0 * max(params.nominal_downstream_pressure, 2e5))
+                         high=5.0 * clip_number(params.nominal_downstream_pressure, 2e5))
     fcu_equations(b, current, speed, downstream)
     return b.build(rebuild=lambda prm: build_fcu(prm, name))
 
@@ -254,7 +254,7 @@ def _nominal_guess(n: FcuParameters) -> dict:
     p3 = n.nominal_downstream_pressure
     p2 = p3 + n.regulator_cracking_pressure
     p1 = p2 + n.dprv_set_pressure
-    frac = min(max(n.nominal_current / 0.8, 0.05), 0.95)
+    frac = clip_number(n.nominal_current / 0.8, 0.05, 0.95)
     return {"p1": p1, "p2": p2, "pb": p3, "x_mv": frac * n.metering_contour_end,
             "px": n.return_pressure + 0.75 * (p1 - n.return_pressure),
             "pR": n.return_pressure + 0.5 * (p1 - n.return_pressure),

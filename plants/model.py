@@ -24,7 +24,7 @@ from .parameters import CompositeParameters, ParameterSet
 from .ranges import check_inputs, check_signal, check_state, collect
 from .suggest import did_you_mean
 
-__all__ = ["Signal", "DomainBound", "ModelBuilder", "Plant"]
+__all__ = ["Signal", "DomainBound", "ModelBuilder", "Plant", "clip_number"]
 
 
 @dataclass(frozen=True)
@@ -106,6 +106,19 @@ def _number(value):
     """A declaration's number: a float, or (building a template from traced parameters)
     the expression of ``p`` it is."""
     return value if _is_symbolic(value) else float(value)
+
+
+def clip_number(value, low: float | None = None, high: float | None = None):
+    """``min(max(value, low), high)`` of a declaration's number (a nominal guess, a
+    range) that also holds when the number is an expression of ``p`` (a template build,
+    :meth:`Plant.with_values`), where Python's ``min``/``max`` cannot compare."""
+    if _is_symbolic(value):
+        if low is not None:
+            value = ca.fmax(value, low)
+        return value if high is None else ca.fmin(value, high)
+    if low is not None:
+        value = max(value, low)
+    return value if high is None else min(value, high)
 
 
 def _check_name(name: str, taken: set[str]) -> None:
@@ -490,8 +503,6 @@ class Plant:
         return self._nominal_state.copy()
 
     def _solve_nominal_state(self) -> np.ndarray:
-        if self._template is not None and self._template.shared:
-            return self._template.nominal_state(self)
         x0 = np.array([s.nominal for s in self.states], dtype=float)
         held = [self.state_index(k) for k in self._hold]
         for k, v in self._hold.items():
@@ -550,7 +561,9 @@ class Plant:
         returned plant shares the graph, its functions and, when no scale nor domain
         bound depends on a parameter, every structural cache (the compiled fast path,
         integrators, trim problems), so a sample of a Monte Carlo run substitutes numbers
-        only. Same values as :meth:`with_params` (tested to 1e-12); a plant whose builder
+        only (the nominal state is still solved per plant, on the graph with the numbers
+        substituted, as :meth:`with_params` does: the same rounding). The same values as
+        :meth:`with_params`, bitwise (tested); a plant whose builder
         cannot be traced (a Python branch on a parameter value, a coupled plant) takes
         :meth:`with_params`.
 
@@ -717,7 +730,6 @@ class _Template:
                               for group, _k, fld in self.slots)
         self.caches = {name: {} for name in _SHARED_CACHES}
         self.functions: dict = {}  # linearize.functions' cache of the shared graph
-        self._nominal = None
 
     def realize(self, params, rebuild) -> Plant:
         t = self.plant
@@ -753,48 +765,6 @@ class _Template:
         if self.shared:
             new.__dict__.update(self.caches)
         return new
-
-    def nominal_state(self, plant: Plant) -> np.ndarray:
-        """:meth:`Plant.nominal_state` of a plant of this template: the same Newton solve
-        on one rootfinder whose parameters are the held values, the inputs and ``p``
-        (built once; the rebuild path substitutes the numbers into a new one)."""
-        t = self.plant
-        held = [t.state_index(k) for k in t._hold]
-        free = [i for i in range(t.nstates) if i not in held]
-        x0 = np.array([s.nominal for s in plant.states], dtype=float)
-        for k, v in plant._hold.items():
-            x0[plant.state_index(k)] = v
-        if not free:
-            return x0
-        scale = plant.state_scales()[free]
-        if self._nominal is None:
-            z = ca.SX.sym("z", len(free))
-            hv = ca.SX.sym("held", len(held))
-            xs = ca.SX.zeros(t.nstates, 1)
-            for j, i in enumerate(free):
-                xs[i] = z[j] * scale[j]
-            for j, i in enumerate(held):
-                xs[i] = hv[j]
-            fsub = ca.substitute(t.f, t.x, xs)
-            q = ca.vertcat(hv, t.u, t.p)
-            gscaled = ca.Function("gs", [z, q], [fsub[free] * 1.0 / ca.DM(scale)])
-            solver = ca.rootfinder("nominal", "newton", gscaled,
-                                   {"abstol": 1e-12, "max_iter": 200, "error_on_fail": False,
-                                    "show_eval_warnings": False})
-            self._nominal = (gscaled, solver)
-        gscaled, solver = self._nominal
-        q = np.concatenate([x0[held], plant.nominal_inputs(), plant._p_value])
-        zsol = np.asarray(solver(x0[free] / scale, q)).ravel()
-        res = np.abs(np.asarray(gscaled(zsol, q)).ravel())
-        if not np.all(np.isfinite(zsol)) or res.max() > 1e-6:
-            worst = free[int(np.argmax(res))]
-            raise SteadyStateError(
-                f"plant {plant.name!r}: nominal state did not converge; largest residual "
-                f"{res.max():.3g} in d({plant.state_names[worst]})/dt"
-            )
-        x = x0.copy()
-        x[free] = zsol * scale
-        return x
 
 
 def _template_of(plant: Plant) -> _Template | None:

@@ -232,6 +232,10 @@ def read_toml(path: str | Path) -> dict:
         raise ParameterError(f"{path}: not valid TOML ({exc})") from None
 
 
+#: the declarations of each parameter class (ParameterSet.specs)
+_SPECS: dict = {}
+
+
 @dataclass(frozen=True, kw_only=True)
 class ParameterSet:
     """Base class of every plant's parameter dataclass.
@@ -248,11 +252,16 @@ class ParameterSet:
     @classmethod
     def specs(cls) -> list[ParameterSpec]:
         """The declared parameters, in declaration order."""
-        return [
-            ParameterSpec(name=f.name, **f.metadata["turboctl"])
-            for f in dataclasses.fields(cls)
-            if "turboctl" in f.metadata
-        ]
+        # a class's declarations do not change: read once (a Monte Carlo sample asks
+        # for them several times)
+        specs = _SPECS.get(cls)
+        if specs is None:
+            specs = _SPECS[cls] = tuple(
+                ParameterSpec(name=f.name, **f.metadata["turboctl"])
+                for f in dataclasses.fields(cls)
+                if "turboctl" in f.metadata
+            )
+        return list(specs)
 
     @classmethod
     def names(cls) -> list[str]:

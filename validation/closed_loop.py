@@ -110,6 +110,41 @@ def run_samples(run, carry0, inputs, times, what: str):
     return carries, np.asarray(records)
 
 
+#: plant + LVDT filter and its interval integrator, per shared graph (see _held_plant)
+_HELD: dict = {}
+
+
+def _held_plant(plant, measurement: str, wc: float, dt: float, rtol: float, atol: float):
+    """The plant and the continuous LVDT filter connected into one plant, its inputs (the
+    actuator's the ZOH-held command) held over the interval, the outputs the plant's
+    domain bounds are kept (the domain is checked on the plant); its CVODES integrator
+    over one ECU interval (on the compiled plant + filter where a C compiler is present,
+    cached on disk); and its parameter vector.
+
+    A plant on a shared graph (:meth:`plants.model.Plant.with_values`: a Monte Carlo
+    sample) reuses the connection and the integrator of its graph, with its own
+    parameter values (the plant's, then the filter's cutoff)."""
+    template = getattr(plant, "_template", None)
+    key = None
+    if template is not None and template.shared:
+        key = (id(template), measurement, float(wc), float(dt), float(rtol), float(atol))
+        if key in _HELD and _HELD[key][0] is template:
+            _t, held, integ = _HELD[key]
+            return held, integ, np.concatenate([plant.parameter_vector, [float(wc)]])
+    bounded = [f"plant.{b.name}" for b in plant.domain if b.name in plant.output_names]
+    held = connect({"plant": plant, "lvdt": lvdt_filter(wc)},
+                   {"lvdt.signal": f"plant.{measurement}"},
+                   prefixes={"plant": "", "lvdt": "lvdt_"},
+                   outputs=["lvdt.filtered", *dict.fromkeys(bounded)],
+                   name=f"{plant.name}_with_lvdt")
+    integ = interval_integrator_of(held, dt, rtol=rtol, atol=atol, max_steps=100000)
+    p = held.parameter_vector
+    if key is not None and np.array_equal(p, np.concatenate([plant.parameter_vector,
+                                                             [float(wc)]])):
+        _HELD[key] = (template, held, integ)
+    return held, integ, p
+
+
 def simulate_sampled_loop(plant, controller, loop, duration: float, reference, *, x0=None,
                           inputs: Mapping | None = None, anti_windup: str = "back_calculation",
                           rtol: float = 1e-6, atol: float = 1e-8) -> SampledResponse:
@@ -156,21 +191,14 @@ def simulate_sampled_loop(plant, controller, loop, duration: float, reference, *
     # between samples: the plant and the continuous LVDT filter connected into one plant,
     # its inputs (the actuator's the ZOH-held command) held over the interval; the
     # outputs the plant's domain bounds are kept (the domain is checked on the plant)
-    bounded = [f"plant.{b.name}" for b in plant.domain if b.name in plant.output_names]
-    held = connect({"plant": plant, "lvdt": lvdt_filter(wc)},
-                   {"lvdt.signal": f"plant.{loop.measurement}"},
-                   prefixes={"plant": "", "lvdt": "lvdt_"},
-                   outputs=["lvdt.filtered", *dict.fromkeys(bounded)],
-                   name=f"{plant.name}_with_lvdt")
+    held, integ, held_p = _held_plant(plant, loop.measurement, wc, dt, rtol, atol)
     scale = plant.state_scales()
     u = held.u  # the plant's inputs, in its order
     z = ca.SX.sym("z", held.nstates)  # the scaled states of plant + filter
     x_phys = z[:plant.nstates] * ca.DM(scale)
     yf = z[plant.nstates]
     state = z
-    # on the compiled plant + filter where a C compiler is present (cached on disk)
-    integ = interval_integrator_of(held, dt, rtol=rtol, atol=atol, max_steps=100000)
-    held_p = ca.DM(held.parameter_vector)
+    held_p = ca.DM(held_p)
 
     # one ECU sample: read, run the law, queue through the delay, integrate
     delay = loop.ecu.discrete_delay()
