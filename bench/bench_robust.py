@@ -3,11 +3,14 @@
 Run by hand (never by the tests): ``python bench/bench_robust.py [--samples 1000]``.
 Prints, measured in this run on this machine (a shared machine inflates every figure):
 
+- the same samples on the rebuild path and on the same-graph path
+  (``Plant.with_params`` / ``Plant.with_values``), paired per sample: the cost of each
+  and their ratio;
 - per loop (igv, pts, fcu with the nonlinear step; governor linear): the seconds per
   sample on one worker, the overall yield with its 95 % interval, the worst sample's
   disk margin and the worst case over the uncertainty box;
 - the parallel efficiency: the same IGV samples on one and on two workers (target
-  >= 1.7x), after each pool's warm-up;
+  >= 1.7x), after each pool's warm-up, alternated (paired);
 - ``--samples`` IGV samples with the nonlinear step on every core (target < 60 s for
   1000 on 2 cores).
 """
@@ -15,6 +18,8 @@ Prints, measured in this run on this machine (a shared machine inflates every fi
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -22,7 +27,12 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from linearize.executor import default_jobs, run_samples  # noqa: E402
-from validation.robust import SampleTask, robust_context, robust_run  # noqa: E402
+from validation.robust import (  # noqa: E402
+    SampleTask,
+    _evaluator,
+    robust_context,
+    robust_run,
+)
 
 
 def per_loop(loop: str, n: int, budget: int) -> None:
@@ -48,16 +58,64 @@ def per_loop(loop: str, n: int, budget: int) -> None:
           flush=True)
 
 
-def efficiency(n: int) -> None:
+def _load() -> str:
+    try:
+        return "load average " + " ".join(f"{v:.1f}" for v in os.getloadavg()) + \
+            f" on {os.cpu_count()} cores"
+    except OSError:  # pragma: no cover - not Unix
+        return "load average unknown"
+
+
+def same_graph(loop: str, n: int) -> None:
+    """The same samples on the rebuild path (``Plant.with_params``: the CasADi graph
+    built again per sample) and on the same-graph path (``Plant.with_values``), one
+    after the other per sample, in this process: wall and CPU time per sample, paired
+    (a shared machine slows both alike), and the largest difference of the metrics."""
+    ctx = robust_context(loop, seed=5, nonlinear=loop != "governor")
+    ev = _evaluator(ctx)
+    ev.evaluate(ev.uncertainty.sample(5, 10**6))  # warm-up: compiled libraries, template
+    wall = {"rebuild": 0.0, "same graph": 0.0}
+    cpu = dict(wall)
+    worst = 0.0
+    for i in range(n):
+        values = ev.uncertainty.sample(ctx.seed, i)
+        out = {}
+        for path in wall:
+            if path == "rebuild":
+                ev.plant.with_values = ev.plant.with_params  # the old path, same plant
+            t, c = time.perf_counter(), time.process_time()
+            try:
+                out[path] = ev.evaluate(values)["metrics"]
+            finally:
+                wall[path] += time.perf_counter() - t
+                cpu[path] += time.process_time() - c
+                ev.plant.__dict__.pop("with_values", None)
+        worst = max([worst] + [abs(out["rebuild"][k] - v) for k, v in out["same graph"].items()
+                               if v != out["rebuild"][k] and math.isfinite(v)])
+    print(f"{loop:9s} per sample, paired over {n}: rebuild {1e3 * wall['rebuild'] / n:.0f} ms "
+          f"wall / {1e3 * cpu['rebuild'] / n:.0f} ms CPU, same graph "
+          f"{1e3 * wall['same graph'] / n:.0f} ms / {1e3 * cpu['same graph'] / n:.0f} ms: "
+          f"{wall['rebuild'] / wall['same graph']:.2f}x (CPU "
+          f"{cpu['rebuild'] / cpu['same graph']:.2f}x); largest metric difference {worst:.3g}"
+          f" ({_load()})", flush=True)
+
+
+def efficiency(n: int, rounds: int = 2) -> None:
+    """One and two workers on the same ``n`` IGV samples, alternated ``rounds`` times
+    (paired: the machine's other load falls on both), each pool warmed first."""
     ctx = robust_context("igv", seed=1)
-    times = {}
-    for jobs in (1, 2):
-        run_samples(SampleTask(ctx), range(10**6, 10**6 + 2 * jobs), jobs=jobs, batch=1)
-        t = time.perf_counter()
-        run_samples(SampleTask(ctx), n, jobs=jobs)
-        times[jobs] = time.perf_counter() - t
-    print(f"parallel: {n} IGV samples {times[1]:.1f} s on 1 worker, {times[2]:.1f} s on 2: "
-          f"{times[1] / times[2]:.2f}x (target >= 1.7x)", flush=True)
+    times = {1: [], 2: []}
+    for _ in range(rounds):
+        for jobs in (1, 2):
+            run_samples(SampleTask(ctx), range(10**6, 10**6 + 2 * jobs), jobs=jobs, batch=1)
+            t = time.perf_counter()
+            run_samples(SampleTask(ctx), n, jobs=jobs)
+            times[jobs].append(time.perf_counter() - t)
+    t1, t2 = sum(times[1]), sum(times[2])
+    print(f"parallel: {n} IGV samples x {rounds}: {t1 / rounds:.1f} s on 1 worker, "
+          f"{t2 / rounds:.1f} s on 2: {t1 / t2:.2f}x (target >= 1.7x; rounds "
+          f"{', '.join(f'{a / b:.2f}x' for a, b in zip(times[1], times[2]))}; {_load()})",
+          flush=True)
 
 
 def thousand(n: int) -> None:
@@ -67,14 +125,16 @@ def thousand(n: int) -> None:
     dt = time.perf_counter() - t
     print(f"{n} IGV samples with the nonlinear step on {default_jobs()} cores: {dt:.1f} s "
           f"(pool start included; target < 60 s for 1000 on 2 cores); "
-          f"{sum(not o.ok for o in out)} failed", flush=True)
+          f"{sum(not o.ok for o in out)} failed ({_load()})", flush=True)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=1000)
     ap.add_argument("--per-loop", type=int, default=20)
-    ap.add_argument("--efficiency", type=int, default=60)
+    ap.add_argument("--efficiency", type=int, default=200)
+    ap.add_argument("--same-graph", type=int, default=20,
+                    help="samples of the paired rebuild / same-graph comparison (0 skips)")
     ap.add_argument("--budget", type=int, default=100)
     ap.add_argument("--loops", default="igv,pts,fcu,governor",
                     help="comma-separated loops of the per-loop part ('' skips it)")
@@ -82,8 +142,13 @@ def main() -> None:
     for loop in [x for x in a.loops.split(",") if x]:
         per_loop(loop, a.per_loop if loop != "governor" else max(3, a.per_loop // 4),
                  a.budget if loop != "governor" else max(10, a.budget // 4))
-    efficiency(a.efficiency)
-    thousand(a.samples)
+    if a.same_graph:
+        for loop in ("igv", "fcu"):
+            same_graph(loop, a.same_graph)
+    if a.efficiency:
+        efficiency(a.efficiency)
+    if a.samples:
+        thousand(a.samples)
 
 
 if __name__ == "__main__":

@@ -80,9 +80,12 @@ def default_jobs() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def batch_size(n: int, workers: int, per_worker: int = 8, largest: int = 64) -> int:
-    """Indices per task: about ``per_worker`` batches for each worker (so the pool stays
-    balanced to the end and progress moves), at most ``largest``, at least one."""
+def batch_size(n: int, workers: int, per_worker: int = 32, largest: int = 16) -> int:
+    """Indices per task: about ``per_worker`` batches for each worker, at most
+    ``largest``, at least one. A task's overhead (pickling, a round trip) is about a
+    millisecond and a sample tens of them, so small batches cost little, while the last
+    batch is all that runs on one worker when the others are done: 16 samples of 60 ms
+    leave at most a second of a 1,000-sample run to one core (at 64 a batch, four)."""
     return max(1, min(largest, math.ceil(n / max(1, workers * per_worker))))
 
 
@@ -218,7 +221,8 @@ def _local(task, batches, jobs):
 
     # one BLAS thread per worker: bitwise-reproducible linear algebra, no oversubscription
     with parallel_config(backend="loky", n_jobs=jobs, inner_max_num_threads=1):
-        yield from Parallel(return_as="generator_unordered")(
+        # our batches are the tasks: joblib's own grouping of tasks stays off
+        yield from Parallel(return_as="generator_unordered", batch_size=1)(
             delayed(_run_batch)(task, b) for b in batches)
 
 

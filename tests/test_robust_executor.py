@@ -85,6 +85,7 @@ def test_scheduler_address_checked_up_front(monkeypatch):
 
 
 def test_batches_keep_every_worker_busy():
-    assert batch_size(1000, 2) == 63
+    assert batch_size(1000, 2) == 16
+    assert batch_size(100, 2) == 2
     assert batch_size(5, 4) == 1
-    assert batch_size(10**6, 2) == 64
+    assert batch_size(10**6, 2) == 16
