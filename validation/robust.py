@@ -14,7 +14,9 @@ For a loop (``igv``, ``pts``, ``fcu``, ``governor``) and its plant's uncertainty
    margin, bandwidth, peak sensitivity ``Ms``, overshoot, settling time, steady-state and
    load errors on the exactly sampled loop (:class:`design.analysis.FastLoopEvaluator`);
 4. runs a small closed-loop step on the sampled nonlinear plant under the sampled ECU
-   (:func:`validation.closed_loop.simulate_sampled_loop`; not for the governor);
+   (:func:`validation.closed_loop.simulate_sampled_loop`; the governor: a PT speed
+   reference step on the sampled closed-loop engine,
+   :func:`validation.engine_closed_loop.simulate_sampled_engine`);
 5. checks the loop's spec (``design.tuning.spec_table``) and two nonlinear checks.
 
 Samples run on :func:`linearize.executor.run_samples` (all cores, or a Dask cluster),
@@ -85,6 +87,11 @@ NONLINEAR_OVERSHOOT_TOLERANCE = 2.0
 NONLINEAR_STEADY_ERROR_PCT = 1.0
 #: the nonlinear step's duration as a fraction of the loop's validation step duration
 ROBUST_STEP_FRACTION = 0.5
+#: the governor's nonlinear step: this fraction of the PT speed reference, recorded over
+#: the spec's settling time (this long [s] when the spec has none); the sampled engine
+#: runs at the ECU's 1 ms, so the step is most of a governor sample's cost
+GOVERNOR_STEP = 0.01
+GOVERNOR_STEP_DURATION = 4.0
 
 
 # ----------------------------------------------------------------------- the context
@@ -318,6 +325,52 @@ class _Evaluator:
         m["sensitivity_peak"] = float(np.max(np.abs(1.0 / (1.0 + lz))))
         return m
 
+    def governor_step_applies(self, ctrl) -> bool:
+        """The sampled closed-loop engine runs the shipped outer loop
+        (:func:`validation.engine_closed_loop.engine_design`): its governor is the design
+        evaluated when that was tuned the same way (the default); a governor from a
+        design artifact with other gains has no nonlinear step."""
+        from .engine_closed_loop import engine_design
+
+        shipped = engine_design()[1]["designs"]["governor"].controller
+        return (ctrl.structure == shipped.structure
+                and all(math.isclose(ctrl.gains[k], v, rel_tol=1e-9)
+                        for k, v in shipped.gains.items()))
+
+    def governor_step_duration(self) -> float:
+        """The governor step's record [s]: the spec's settling time (4 s), in which the
+        step must settle in its 2 % band (``step_duration`` of the context: shorter)."""
+        return float(self.ctx.step_duration or self.spec.settling_time
+                     or GOVERNOR_STEP_DURATION)
+
+    def governor_step(self, plant, loop) -> dict:
+        """The governor's nonlinear step on the sampled engine: the closed-loop engine
+        (:func:`validation.engine_closed_loop.closed_loop_engine`: the sampled engine, the
+        FCU lag, the vane loops, the governor with its limiters and schedules, as
+        shipped) trimmed at the sample's load (the load torque its own trim at the
+        sample's fuel fraction found), then a step of :data:`GOVERNOR_STEP` of the PT
+        speed reference run as the ECU runs it
+        (:func:`validation.engine_closed_loop.simulate_sampled_engine`: the discrete
+        law every sample, CVODES between) over :meth:`governor_step_duration`; the
+        step's overshoot, settling time (2 % band) and the error left at the end
+        (:func:`validation.closed_loop.step_metrics`)."""
+        from .closed_loop import step_metrics
+        from .engine_closed_loop import closed_loop_engine, engine_design, simulate_sampled_engine
+
+        outer = engine_design()[1]
+        cl = closed_loop_engine(plant, outer)
+        op = cl.steady(float(loop.operating_point["load_torque"]))
+        ref = float(op.input("pt_speed_reference"))
+        dt = outer["designs"]["governor"].loop.ecu.sample_time
+        duration = self.governor_step_duration()
+        t = np.round(np.arange(0.0, duration + 0.5 * dt, dt), 9)
+        y = simulate_sampled_engine(cl, t, op, {"pt_speed_reference": ref * (1 + GOVERNOR_STEP)})
+        y0 = float(y["pt_speed"][0])
+        nl = step_metrics(t, y["pt_speed"], y0, ref * (1 + GOVERNOR_STEP))
+        return {"nonlinear_overshoot_pct": float(nl["overshoot_pct"]),
+                "nonlinear_settling_time_s": float(nl["settling_time_s"]),
+                "nonlinear_steady_state_error_pct": float(nl["steady_state_error_pct"])}
+
     def evaluate(self, values, nonlinear: bool | None = None) -> dict:
         """Metrics and checks of the loop at the sample ``values`` (SI, the uncertainty
         set's order)."""
@@ -353,11 +406,21 @@ class _Evaluator:
             m["nonlinear_overshoot_pct"] = float(nl["overshoot_pct"])
             m["nonlinear_settling_time_s"] = float(nl["settling_time_s"])
             m["nonlinear_steady_state_error_pct"] = float(nl["steady_state_error_pct"])
+        elif run_nl and self.ctx.loop == "governor" and self.governor_step_applies(ctrl):
+            nl = self.governor_step(plant, loop)
+            m.update(nl)
+        if any(k.startswith("nonlinear_") for k in m):
             limit = (self.spec.overshoot_pct if self.spec.overshoot_pct is not None
                      else m["overshoot_pct"]) + NONLINEAR_OVERSHOOT_TOLERANCE
             checks["nonlinear_overshoot"] = bool(m["nonlinear_overshoot_pct"] <= limit)
-            checks["nonlinear_steady_state_error"] = bool(
-                m["nonlinear_steady_state_error_pct"] <= NONLINEAR_STEADY_ERROR_PCT)
+            if self.ctx.loop == "governor":
+                # the record ends at the spec's settling time, where the engine's slow
+                # thermal modes still creep inside the band: the check is the band
+                checks["nonlinear_settling_time"] = bool(
+                    m["nonlinear_settling_time_s"] <= self.governor_step_duration())
+            else:
+                checks["nonlinear_steady_state_error"] = bool(
+                    m["nonlinear_steady_state_error_pct"] <= NONLINEAR_STEADY_ERROR_PCT)
         metrics = {k: (bool(v) if isinstance(v, (bool, np.bool_)) else float(v))
                    for k, v in m.items()}
         return {"values": self.uncertainty.as_dict(values), "metrics": metrics,
