@@ -92,6 +92,9 @@ ROBUST_STEP_FRACTION = 0.5
 #: runs at the ECU's 1 ms, so the step is most of a governor sample's cost
 GOVERNOR_STEP = 0.01
 GOVERNOR_STEP_DURATION = 4.0
+#: the governor step's error bound at the end of its record [% of the step]: the
+#: settling band (settled by the spec's settling time)
+GOVERNOR_BAND_PCT = 2.0
 
 
 # ----------------------------------------------------------------------- the context
@@ -338,8 +341,8 @@ class _Evaluator:
                         for k, v in shipped.gains.items()))
 
     def governor_step_duration(self) -> float:
-        """The governor step's record [s]: the spec's settling time (4 s), in which the
-        step must settle in its 2 % band (``step_duration`` of the context: shorter)."""
+        """The governor step's record [s]: the spec's settling time (4 s), by which the
+        step must be inside its 2 % band (``step_duration`` of the context: another)."""
         return float(self.ctx.step_duration or self.spec.settling_time
                      or GOVERNOR_STEP_DURATION)
 
@@ -413,14 +416,12 @@ class _Evaluator:
             limit = (self.spec.overshoot_pct if self.spec.overshoot_pct is not None
                      else m["overshoot_pct"]) + NONLINEAR_OVERSHOOT_TOLERANCE
             checks["nonlinear_overshoot"] = bool(m["nonlinear_overshoot_pct"] <= limit)
-            if self.ctx.loop == "governor":
-                # the record ends at the spec's settling time, where the engine's slow
-                # thermal modes still creep inside the band: the check is the band
-                checks["nonlinear_settling_time"] = bool(
-                    m["nonlinear_settling_time_s"] <= self.governor_step_duration())
-            else:
-                checks["nonlinear_steady_state_error"] = bool(
-                    m["nonlinear_steady_state_error_pct"] <= NONLINEAR_STEADY_ERROR_PCT)
+            # the governor's record ends at the spec's settling time, where the engine's
+            # slow thermal modes still creep inside the settling band: the bound is the band
+            bound = (GOVERNOR_BAND_PCT if self.ctx.loop == "governor"
+                     else NONLINEAR_STEADY_ERROR_PCT)
+            checks["nonlinear_steady_state_error"] = bool(
+                m["nonlinear_steady_state_error_pct"] <= bound)
         metrics = {k: (bool(v) if isinstance(v, (bool, np.bool_)) else float(v))
                    for k, v in m.items()}
         return {"values": self.uncertainty.as_dict(values), "metrics": metrics,
