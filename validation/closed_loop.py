@@ -110,6 +110,26 @@ def run_samples(run, carry0, inputs, times, what: str):
     return carries, np.asarray(records)
 
 
+def _imperfections(n: int, dt: float, read_noise, quantisation: float, delay_jitter) -> dict:
+    """The per-sample rows of :func:`simulate_sampled_loop`'s sensor noise and delay
+    jitter, checked (``{"noise": ..., "tau": ...}``, those given)."""
+    out = {}
+    for key, value in (("noise", read_noise), ("tau", delay_jitter)):
+        if value is None:
+            continue
+        arr = np.asarray(value, dtype=float).ravel()
+        name = "read_noise" if key == "noise" else "delay_jitter"
+        if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+            raise SimulationError(f"closed loop: {name} needs {n} finite values (one per "
+                                  f"ECU sample), got {arr.size}")
+        if key == "tau" and (arr.min() < 0 or arr.max() >= dt):
+            raise SimulationError(f"closed loop: delay_jitter values must lie in [0, {dt:g}) s")
+        out[key] = arr
+    if not (math.isfinite(quantisation) and quantisation >= 0):
+        raise SimulationError(f"closed loop: quantisation {quantisation!r} must be >= 0")
+    return out
+
+
 #: plant + LVDT filter and its interval integrator, per shared graph (see _held_plant)
 _HELD: dict = {}
 
@@ -147,7 +167,8 @@ def _held_plant(plant, measurement: str, wc: float, dt: float, rtol: float, atol
 
 def simulate_sampled_loop(plant, controller, loop, duration: float, reference, *, x0=None,
                           inputs: Mapping | None = None, anti_windup: str = "back_calculation",
-                          rtol: float = 1e-6, atol: float = 1e-8) -> SampledResponse:
+                          rtol: float = 1e-6, atol: float = 1e-8, read_noise=None,
+                          quantisation: float = 0.0, delay_jitter=None) -> SampledResponse:
     """Simulate the nonlinear plant under the sampled ECU.
 
     Parameters
@@ -171,6 +192,16 @@ def simulate_sampled_loop(plant, controller, loop, duration: float, reference, *
         Other plant inputs: constants or callables of time (sampled, held).
     anti_windup : str
         When the law is built here: ``"back_calculation"``, ``"conditional"``, ``"none"``.
+    read_noise : array, optional
+        One value per ECU sample [the measurement's unit, V]: added to the filtered
+        LVDT signal the ECU reads at that sample (sensor noise).
+    quantisation : float
+        The ADC step [V]: the (noisy) read is rounded to a multiple of it (0: none).
+    delay_jitter : array, optional
+        One extra delay per ECU sample [s], in ``[0, T)``: that sample's command reaches
+        the plant that much later in its interval, the previous one held until then;
+        the plant sees the interval's average input (exact to first order in the
+        jitter over the sample time, one integrator call per sample as without).
     """
     law = _law(controller, loop, anti_windup)
     dt = loop.ecu.sample_time
@@ -208,21 +239,32 @@ def simulate_sampled_loop(plant, controller, loop, duration: float, reference, *
     xc = ca.SX.sym("xc", law.nstates)
     queue = ca.SX.sym("queue", nd)
     r = ca.SX.sym("r")
+    # sensor and ECU imperfections, per sample: extra rows of the sample's inputs
+    extra = _imperfections(n, dt, read_noise, quantisation, delay_jitter)
+    noise = ca.SX.sym("noise") if "noise" in extra else 0
+    tau = ca.SX.sym("tau") if "tau" in extra else None
+    y_read = yf + noise if read_noise is not None else yf
+    if quantisation:
+        y_read = quantisation * ca.floor(y_read / quantisation + 0.5)
     if hasattr(law, "variables"):  # a scheduled law: its inputs read from the plant
         sched = ca.vertcat(*_scheduling_signals(plant, loop, law.variables, x_phys, u))
-        xc_next, i_cmd, _clamped = law.function()(xc, r, yf, sched)
+        xc_next, i_cmd, _clamped = law.function()(xc, r, y_read, sched)
     else:
-        xc_next, i_cmd = law.function()(xc, r, yf)
+        xc_next, i_cmd = law.function()(xc, r, y_read)
     applied = (ca.mtimes(ca.DM(cd.reshape(1, nd)), queue) if nd else 0) \
         + float(dd.reshape(-1)[0]) * i_cmd
     queue_next = (ca.mtimes(ca.DM(ad.reshape(nd, nd)), queue)
                   + ca.DM(bd.reshape(nd, 1)) * i_cmd) if nd else queue
-    u_now = ca.vertcat(*[applied if k == ia else u[k] for k in range(plant.ninputs)])
+    previous = ca.SX.sym("previous") if tau is not None else None
+    # a late command: the previous one held for tau, this one for the rest (the average)
+    effective = applied if tau is None else applied + (tau / dt) * (previous - applied)
+    u_now = ca.vertcat(*[effective if k == ia else u[k] for k in range(plant.ninputs)])
     nxt = integ(x0=state, p=ca.vertcat(u_now, held_p))["xf"]
-    carry = ca.vertcat(state, xc, queue)
-    carry_next = ca.vertcat(nxt, xc_next, queue_next)
+    carry = ca.vertcat(state, xc, queue, *([previous] if tau is not None else []))
+    carry_next = ca.vertcat(nxt, xc_next, queue_next, *([applied] if tau is not None else []))
     record = ca.vertcat(i_cmd, applied)
-    step = ca.Function("ecu_step", [carry, ca.vertcat(u, r)], [carry_next, record])
+    rows = [s_ for s_ in (noise, tau) if isinstance(s_, ca.SX)]
+    step = ca.Function("ecu_step", [carry, ca.vertcat(u, r, *rows)], [carry_next, record])
     run = step.mapaccum("ecu_run", n)
 
     ufun = {name: _as_function(v) for name, v in (inputs or {}).items()}
@@ -248,8 +290,11 @@ def simulate_sampled_loop(plant, controller, loop, duration: float, reference, *
         xl0 = law.initial_state(i0, np.asarray(sched0, dtype=float).ravel())
     else:
         xl0 = law.initial_state()
-    carry0 = np.concatenate([xp0 / scale, [y0], xl0, np.full(nd, i0)])
-    carries, records = run_samples(run, carry0, w, times, f"closed loop on {plant.name!r}")
+    carry0 = np.concatenate([xp0 / scale, [y0], xl0, np.full(nd, i0),
+                             [i0] if tau is not None else []])
+    w_step = np.vstack([w, *[extra[k][None, :] for k in ("noise", "tau") if k in extra]])
+    carries, records = run_samples(run, carry0, w_step, times,
+                                   f"closed loop on {plant.name!r}")
     xs = carries[:plant.nstates] * scale[:, None]
     u_samples = np.hstack([w[:plant.ninputs], w[:plant.ninputs, -1:]])
     u_samples[ia, :-1] = records[1]

@@ -374,9 +374,10 @@ class _Evaluator:
                 "nonlinear_settling_time_s": float(nl["settling_time_s"]),
                 "nonlinear_steady_state_error_pct": float(nl["steady_state_error_pct"])}
 
-    def evaluate(self, values, nonlinear: bool | None = None) -> dict:
+    def evaluate(self, values, nonlinear: bool | None = None, index: int | None = None) -> dict:
         """Metrics and checks of the loop at the sample ``values`` (SI, the uncertainty
-        set's order)."""
+        set's order); ``index``: the sample's, which seeds its sensor noise and delay
+        jitter in the nonlinear step (:func:`_imperfections`)."""
         from design.tuning import spec_table
 
         loop, plant, op, point = self.loop_at(values)
@@ -404,7 +405,9 @@ class _Evaluator:
             y_name = loop.output
             y0 = (float(op.output(y_name)) if y_name in plant.output_names
                   else float(op.state(y_name)))
-            sim = simulate_sampled_loop(plant, None, loop, duration, lambda t: y0 + size, x0=op)
+            sim = simulate_sampled_loop(plant, None, loop, duration, lambda t: y0 + size, x0=op,
+                                        **_imperfections(self.ctx.seed, index, signals,
+                                                         duration, loop.ecu.sample_time))
             nl = step_metrics(sim.time, sim.outputs[y_name], y0, y0 + size)
             m["nonlinear_overshoot_pct"] = float(nl["overshoot_pct"])
             m["nonlinear_settling_time_s"] = float(nl["settling_time_s"])
@@ -426,6 +429,36 @@ class _Evaluator:
                    for k, v in m.items()}
         return {"values": self.uncertainty.as_dict(values), "metrics": metrics,
                 "checks": checks, "passed": all(checks.values())}
+
+
+#: the noise stream of an evaluation without a sample index (worst case, sensitivity)
+_UNINDEXED_STREAM = 2**32 + 1
+
+
+def _imperfections(seed: int, index: int | None, signals: dict, duration: float,
+                   dt: float) -> dict:
+    """The sample's sensor and ECU imperfections for the nonlinear step
+    (:func:`validation.closed_loop.simulate_sampled_loop`'s ``read_noise``,
+    ``quantisation`` and ``delay_jitter``): white Gaussian read noise of rms
+    ``lvdt_noise`` at each ECU sample, the read rounded to ``lvdt_quantisation``, and
+    each sample's extra delay drawn uniformly in ``[0, ecu_delay_jitter]``; drawn from
+    ``SeedSequence(seed, spawn_key=(index, 1))`` (a stream of its own, beside the
+    sample's values), so a sample's noise is the same on any backend and worker."""
+    out: dict = {}
+    if not signals:
+        return out
+    key = (index, 1) if index is not None else (_UNINDEXED_STREAM,)
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=key))
+    n = int(round(duration / dt))
+    noise = rng.standard_normal(n)  # drawn whether used or not: fixed stream positions
+    late = rng.random(n)
+    if signals.get("lvdt_noise", 0.0) > 0:
+        out["read_noise"] = signals["lvdt_noise"] * noise
+    if signals.get("lvdt_quantisation", 0.0) > 0:
+        out["quantisation"] = float(signals["lvdt_quantisation"])
+    if signals.get("ecu_delay_jitter", 0.0) > 0:
+        out["delay_jitter"] = signals["ecu_delay_jitter"] * late
+    return out
 
 
 def h2_discrete(h, theta) -> float:
@@ -476,7 +509,7 @@ def evaluate_sample(ctx: RobustContext, index: int) -> dict:
     """Sample ``index`` of the run ``ctx``, alone: the same result whether computed in
     a run of any size on any backend, or here (how a worst sample is reproduced)."""
     ev = _evaluator(ctx)
-    return ev.evaluate(ev.uncertainty.sample(ctx.seed, index))
+    return ev.evaluate(ev.uncertainty.sample(ctx.seed, index), index=index)
 
 
 @dataclass(frozen=True)
