@@ -6,7 +6,8 @@ Prints, measured in this run on this machine (a shared machine inflates every fi
 - the same samples on the rebuild path and on the same-graph path
   (``Plant.with_params`` / ``Plant.with_values``), paired per sample: the cost of each
   and their ratio;
-- per loop (igv, pts, fcu with the nonlinear step; governor linear): the seconds per
+- per loop (igv, pts, fcu with the nonlinear step; the governor with its step on the
+  sampled closed-loop engine): the seconds per
   sample on one worker, the overall yield with its 95 % interval, the worst sample's
   disk margin and the worst case over the uncertainty box;
 - the parallel efficiency: the same IGV samples on one and on two workers (target
@@ -36,7 +37,7 @@ from validation.robust import (  # noqa: E402
 
 
 def per_loop(loop: str, n: int, budget: int) -> None:
-    ctx = robust_context(loop, seed=0, nonlinear=loop != "governor")
+    ctx = robust_context(loop, seed=0)
     t0 = time.perf_counter()
     run_samples(SampleTask(ctx), 1, jobs=1)  # warm-up: plant, schedule, compiled paths
     t1 = time.perf_counter()
@@ -71,7 +72,7 @@ def same_graph(loop: str, n: int) -> None:
     built again per sample) and on the same-graph path (``Plant.with_values``), one
     after the other per sample, in this process: wall and CPU time per sample, paired
     (a shared machine slows both alike), and the largest difference of the metrics."""
-    ctx = robust_context(loop, seed=5, nonlinear=loop != "governor")
+    ctx = robust_context(loop, seed=5)
     ev = _evaluator(ctx)
     ev.evaluate(ev.uncertainty.sample(5, 10**6))  # warm-up: compiled libraries, template
     wall = {"rebuild": 0.0, "same graph": 0.0}
