@@ -53,9 +53,10 @@ def per_loop(loop: str, n: int, budget: int) -> None:
           f"{worst.result['metrics']['disk_margin'] if worst else float('nan'):.3f}; worst "
           f"case DM {wc.get('value', float('nan')):.3f} ({wc.get('evaluations', 0)} evals, "
           f"nonlinear check {'passed' if wc.get('passed') else 'failed'})", flush=True)
-    t3 = time.perf_counter()
+    t3, c3 = time.perf_counter(), time.process_time()
     run_samples(SampleTask(ctx), range(100, 100 + n), jobs=1)
-    print(f"{loop:9s} {1e3 * (time.perf_counter() - t3) / n:.0f} ms per sample (one worker)",
+    print(f"{loop:9s} {1e3 * (time.perf_counter() - t3) / n:.0f} ms per sample wall, "
+          f"{1e3 * (time.process_time() - c3) / n:.0f} ms CPU (one worker; {_load()})",
           flush=True)
 
 
@@ -119,14 +120,29 @@ def efficiency(n: int, rounds: int = 2) -> None:
           flush=True)
 
 
+class TimedTask(SampleTask):
+    """A sample task that also returns the CPU time its worker spent on the sample
+    (the bench's only: what the run costs whatever else the machine runs)."""
+
+    def __call__(self, index: int) -> dict:
+        c = time.process_time()
+        out = dict(super().__call__(index))
+        out["cpu_s"] = time.process_time() - c
+        return out
+
+
 def thousand(n: int) -> None:
     ctx = robust_context("igv", seed=2)
+    jobs = default_jobs()
     t = time.perf_counter()
-    out = run_samples(SampleTask(ctx), n, jobs=default_jobs())
+    out = run_samples(TimedTask(ctx), n, jobs=jobs)
     dt = time.perf_counter() - t
-    print(f"{n} IGV samples with the nonlinear step on {default_jobs()} cores: {dt:.1f} s "
+    cpu = sum(o.result["cpu_s"] for o in out if o.ok)
+    print(f"{n} IGV samples with the nonlinear step on {jobs} cores: {dt:.1f} s "
           f"(pool start included; target < 60 s for 1000 on 2 cores); "
-          f"{sum(not o.ok for o in out)} failed ({_load()})", flush=True)
+          f"{sum(not o.ok for o in out)} failed; the workers' CPU in the samples {cpu:.1f} s "
+          f"({1e3 * cpu / n:.0f} ms a sample: {cpu / jobs:.1f} s on {jobs} idle cores) "
+          f"({_load()})", flush=True)
 
 
 def main() -> None:
