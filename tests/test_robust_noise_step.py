@@ -87,3 +87,17 @@ def test_nonlinear_step_of_a_sample_sees_its_noise(igv_step):
     assert clean["metrics"]["phase_margin_deg"] == first["metrics"]["phase_margin_deg"]
     assert clean["metrics"]["nonlinear_steady_state_error_pct"] != \
         first["metrics"]["nonlinear_steady_state_error_pct"]
+
+
+def test_nonlinear_samples_bitwise_the_same_on_two_workers(igv_step):
+    """The nonlinear step with its noise, on the shared graph, whatever ran before in the
+    process: in this process (after other samples) and on two fresh loky workers."""
+    from linearize.executor import run_samples
+    from validation.robust import SampleTask
+
+    ctx, _run, _n, _dt = igv_step
+    task = SampleTask(ctx)
+    here = run_samples(task, [1, 0], jobs=1)
+    there = run_samples(task, [1, 0], jobs=2, batch=1)
+    assert all(o.ok for o in here)
+    assert [o.result for o in here] == [o.result for o in there]
