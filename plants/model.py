@@ -732,6 +732,9 @@ class _Template:
         self.functions: dict = {}  # linearize.functions' cache of the shared graph
 
     def realize(self, params, rebuild) -> Plant:
+        """The plant of this graph at the numbers ``params`` (a checked parameter set):
+        its declarations evaluated, the graph and (when shared) the caches this
+        template's; ``rebuild`` is what its :meth:`Plant.with_params` calls."""
         t = self.plant
         values = (np.asarray(self.metadata(params.vector()), dtype=float).ravel()
                   if self.metadata is not None else ())
@@ -770,7 +773,7 @@ class _Template:
 def _template_of(plant: Plant) -> _Template | None:
     """The template of ``plant``'s structure (built on first use, kept per builder and
     plant name), or None when its builder cannot be traced."""
-    if plant._template is not None:
+    if getattr(plant, "_template", None) is not None:
         return plant._template
     params = plant.params
     if plant._rebuild is None or not isinstance(params, ParameterSet):
