@@ -232,6 +232,10 @@ def read_toml(path: str | Path) -> dict:
         raise ParameterError(f"{path}: not valid TOML ({exc})") from None
 
 
+#: the declarations of each parameter class (ParameterSet.specs)
+_SPECS: dict = {}
+
+
 @dataclass(frozen=True, kw_only=True)
 class ParameterSet:
     """Base class of every plant's parameter dataclass.
@@ -248,11 +252,16 @@ class ParameterSet:
     @classmethod
     def specs(cls) -> list[ParameterSpec]:
         """The declared parameters, in declaration order."""
-        return [
-            ParameterSpec(name=f.name, **f.metadata["turboctl"])
-            for f in dataclasses.fields(cls)
-            if "turboctl" in f.metadata
-        ]
+        # a class's declarations do not change: read once (a Monte Carlo sample asks
+        # for them several times)
+        specs = _SPECS.get(cls)
+        if specs is None:
+            specs = _SPECS[cls] = tuple(
+                ParameterSpec(name=f.name, **f.metadata["turboctl"])
+                for f in dataclasses.fields(cls)
+                if "turboctl" in f.metadata
+            )
+        return list(specs)
 
     @classmethod
     def names(cls) -> list[str]:
@@ -361,6 +370,17 @@ class ParameterSet:
             object.__setattr__(obj, n, vec[i])
         object.__setattr__(obj, "provenance", {})
         return obj, vec
+
+    @classmethod
+    def traced(cls):
+        """The :meth:`symbolic` instance marked for a builder to use as its own symbols:
+        a plant built from it (:class:`~plants.model.ModelBuilder`) has every numeric
+        use of a parameter (nominal guesses, ranges, held values) as an expression of
+        ``p`` (the "same graph, new numbers" template, :meth:`plants.model.Plant.
+        with_values`)."""
+        obj, vec = cls.symbolic()
+        object.__setattr__(obj, "_traced_vector", vec)
+        return obj
 
     # ------------------------------------------------------------------- listing
     def table(self) -> list[dict]:
