@@ -467,11 +467,12 @@ def _domain(plant) -> _Domain:
     return cache["domain"]
 
 
-def check_domain(plant, t, x, u) -> None:
+def check_domain(plant, t, x, u, y=None) -> None:
     """Raise :class:`SimulationError` at the first sample of a trajectory (``t``, states
     ``x`` and inputs ``u`` as columns) outside ``plant.domain``, the crossing interpolated
     linearly between the samples. For integrators other than :func:`simulate` (sampled
-    loops, sinestreams), which hold the same graph."""
+    loops, sinestreams), which hold the same graph. ``y``: the plant's outputs at those
+    samples when the caller has them already (not evaluated again)."""
     t = np.asarray(t, dtype=float).ravel()
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
@@ -481,7 +482,8 @@ def check_domain(plant, t, x, u) -> None:
         _fail(plant, t[k], x[:, max(k - 1, 0)], "the state became non-finite")
     if not dom.bounds:
         return
-    v = dom.values(x, u, plant.parameter_vector)
+    v = dom.values(x, u, plant.parameter_vector) if y is None else \
+        dom.values_from(x, np.asarray(y, dtype=float))
     hit = dom.first_violation(v)
     if hit is None:
         return

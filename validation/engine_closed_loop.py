@@ -457,62 +457,44 @@ def sampled_engine_loop(cl: ClosedLoopEngine) -> dict:
     return cache
 
 
-def simulate_sampled_engine(cl: ClosedLoopEngine, t, x0, inputs=None, *, rtol: float = 1e-6,
-                            atol: float = 1e-8) -> dict:
-    """The closed-loop engine with its ECU: the discrete governor/limiter law every
-    sample, the continuous engine, FCU lag and vane loops between samples.
+#: integration of the sampled loop's ECU intervals: the compiled fixed-step RODAS3 fast
+#: path (:func:`plants.integration.rosenbrock_integrator`, the step compiled to C and
+#: cached), or ``"cvodes"`` (error-controlled, the reference); the agreement is tested in
+#: tests/test_engine_sampled_fast.py
+SAMPLED_METHOD = "rodas3"
+#: RODAS3 steps per ECU interval (1 ms) on the fast path
+SAMPLED_RODAS3_STEPS = 1
 
-    Every ECU sample ``k`` (period ``T`` of the governor loop's ECU): read the engine
-    outputs the law takes (PT speed, TIT, HP speed, P3, T1: its ``input_names``), run
-    :class:`design.ecu_law.LimiterSelectionLaw` (sensors first), queue the demand
-    through the ECU delay, integrate the continuous part over ``T`` with the applied
-    demand and the other inputs held (their values at the interval's midpoint).
 
-    Parameters
-    ----------
-    cl : ClosedLoopEngine
-    t : array
-        Output grid [s] from 0, on the ECU's sample grid.
-    x0 : operating point
-        A trimmed state of ``cl.plant`` (:meth:`ClosedLoopEngine.steady`): its
-        continuous states start the continuous part, its integrals the law (the
-        continuous loop's steady state is the sampled loop's).
-    inputs : mapping, optional
-        ``cl.plant`` inputs: constants or callables of time.
-
-    Returns
-    -------
-    dict
-        ``{"time": t, output name of cl.plant: array}`` (``fuel_demand`` and
-        ``selected`` the law's at each sample).
-    """
-    from plants.errors import SimulationError
-    from plants.simulation import check_domain, input_trajectory, interval_integrator_of
+def _sampled_step(cl: ClosedLoopEngine, rtol: float, atol: float, method: str) -> dict:
+    """One ECU sample of the sampled loop as one CasADi function (measure, law, delay,
+    integrate over the interval), built once per closed loop, tolerances and method (on
+    the fast path compiled to C and cached on disk), and the law's measurement."""
+    from plants.compiled import compiled_graph
+    from plants.integration import RODAS3_METHOD, interval_integrator, scaled_ode
+    from plants.simulation import interval_integrator_of
 
     parts = sampled_engine_loop(cl)
+    key = ("step", rtol, atol, method)
+    if key in parts:
+        return parts[key]
     held, law, delay = parts["held"], parts["law"], parts["delay"]
     dt = law.sample_time
-    t = np.asarray(t, dtype=float)
-    n = int(round(t[-1] / dt))
-    idx = np.rint(t / dt).astype(int)
-    if abs(t[0]) > 1e-12 or np.any(np.abs(idx * dt - t) > 1e-9 * max(1.0, t[-1])):
-        raise SimulationError(f"sampled engine loop: the output grid must lie on the ECU's "
-                              f"{dt:g} s samples from 0")
-    times = np.arange(n + 1) * dt
     P = cl.plant
-    base = np.asarray(x0.inputs, dtype=float)
-    u_at, u_mid = input_trajectory(P, times, dict(inputs or {}), base)
     nq = law.nstates
-    xs0 = np.asarray(x0.states, dtype=float)
-    nc = held.nstates
-    if xs0.size != nc + nq:
-        raise SimulationError("sampled engine loop: the initial state is not the "
-                              "closed loop's")
     # the continuous part between samples: scaled states, inputs held
     scale = held.state_scales()
     z = ca.SX.sym("z", held.nstates)  # the scaled states
-    # on the compiled continuous part where a C compiler is present (cached on disk)
-    integ = interval_integrator_of(held, dt, rtol=rtol, atol=atol, max_steps=100000)
+    if method == RODAS3_METHOD:
+        zr, ode = scaled_ode(held.x, ca.substitute(held.f, held.p,
+                                                   ca.DM(held.parameter_vector)), scale)
+        ode = ca.substitute(ode, zr, z)
+        integ = interval_integrator("engine_sampled_interval", z, ode, p=held.u,
+                                    interval=dt, method=method,
+                                    steps=SAMPLED_RODAS3_STEPS)
+    else:
+        # on the compiled continuous part where a C compiler is present (cached on disk)
+        integ = interval_integrator_of(held, dt, rtol=rtol, atol=atol, max_steps=100000)
     h_held = ca.substitute(held.h, ca.vertcat(held.x, held.p),
                            ca.vertcat(z * ca.DM(scale), ca.DM(held.parameter_vector)))
     # one sample: measure, law, delay, integrate
@@ -539,28 +521,136 @@ def simulate_sampled_engine(cl: ClosedLoopEngine, t, x0, inputs=None, *, rtol: f
                   + ca.DM(bd.reshape(nd, 1)) * demand) if nd else queue
     u_now = ca.vertcat(*[applied if name == "fuel_demand" else wv[name]
                          for name in held.input_names])
-    z_next = integ(x0=z, p=ca.vertcat(u_now, ca.DM(held.parameter_vector)))["xf"]
+    if method == RODAS3_METHOD:
+        z_next = integ(x0=z, p=u_now)["xf"]
+    else:
+        z_next = integ(x0=z, p=ca.vertcat(u_now, ca.DM(held.parameter_vector)))["xf"]
     carry = ca.vertcat(z, q, queue)
     step = ca.Function("engine_ecu_step", [carry, w],
                        [ca.vertcat(z_next, q_next, queue_next),
                         ca.vertcat(demand, selected, applied)])
+    if method == RODAS3_METHOD:
+        step = compiled_graph(step)  # the run maps the compiled step (any length)
+    measure = ca.Function("engine_ecu_measure", [z, w],
+                          [ca.vertcat(*[meas[k_] for k_ in law.input_names])])
+    parts[key] = {"step": step, "measure": measure, "runs": {}}
+    return parts[key]
+
+
+#: samples per call of the compiled output map (the last call padded)
+_OUTPUT_CHUNK = 1001
+
+
+def _held_outputs(cl: ClosedLoopEngine, x: np.ndarray, u: np.ndarray, method: str
+                  ) -> np.ndarray:
+    """The continuous part's outputs at the samples (columns of ``x``, ``u``): on the fast
+    path one compiled map of :data:`_OUTPUT_CHUNK` columns, chunk by chunk (the outputs
+    hold the surge lines' Newton steps: interpreted, they cost more than the run)."""
+    from plants.compiled import compiled_graph
+
+    parts = sampled_engine_loop(cl)
+    held = parts["held"]
+    if method != "rodas3":  # the reference path: the graph as it is
+        return np.asarray(held.h_function.map(x.shape[1])(x, u, held.parameter_vector))
+    width = _OUTPUT_CHUNK
+    if "output_map" not in parts:
+        parts["output_map"] = compiled_graph(held.h_function.map(
+            "engine_sampled_outputs", "serial", width, [2], []))
+    fmap = parts["output_map"]
+    m = x.shape[1]
+    ys = np.empty((held.noutputs, m))
+    for k0 in range(0, m, width):
+        k1 = min(k0 + width, m)
+        xa = np.repeat(x[:, k1 - 1:k1], width, axis=1)  # padded with a physical point
+        ua = np.repeat(u[:, k1 - 1:k1], width, axis=1)
+        xa[:, :k1 - k0], ua[:, :k1 - k0] = x[:, k0:k1], u[:, k0:k1]
+        ys[:, k0:k1] = np.asarray(fmap(xa, ua, held.parameter_vector))[:, :k1 - k0]
+    return ys
+
+
+def simulate_sampled_engine(cl: ClosedLoopEngine, t, x0, inputs=None, *, rtol: float = 1e-6,
+                            atol: float = 1e-8, method: str | None = None) -> dict:
+    """The closed-loop engine with its ECU: the discrete governor/limiter law every
+    sample, the continuous engine, FCU lag and vane loops between samples.
+
+    Every ECU sample ``k`` (period ``T`` of the governor loop's ECU): read the engine
+    outputs the law takes (PT speed, TIT, HP speed, P3, T1: its ``input_names``), run
+    :class:`design.ecu_law.LimiterSelectionLaw` (sensors first), queue the demand
+    through the ECU delay, integrate the continuous part over ``T`` with the applied
+    demand and the other inputs held (their values at the interval's midpoint).
+
+    Parameters
+    ----------
+    cl : ClosedLoopEngine
+    t : array
+        Output grid [s] from 0, on the ECU's sample grid.
+    x0 : operating point
+        A trimmed state of ``cl.plant`` (:meth:`ClosedLoopEngine.steady`): its
+        continuous states start the continuous part, its integrals the law (the
+        continuous loop's steady state is the sampled loop's).
+    inputs : mapping, optional
+        ``cl.plant`` inputs: constants or callables of time.
+    rtol, atol : float
+        CVODES tolerances (``method="cvodes"``).
+    method : str, optional
+        ``"rodas3"`` (the fast path: fixed-step RODAS3, :data:`SAMPLED_RODAS3_STEPS`
+        steps per ECU interval, compiled) or ``"cvodes"``; default
+        :data:`SAMPLED_METHOD`.
+
+    Returns
+    -------
+    dict
+        ``{"time": t, output name of cl.plant: array}`` (``fuel_demand`` and
+        ``selected`` the law's at each sample).
+    """
+    from plants.errors import SimulationError
+    from plants.integration import INTERVAL_METHODS
+    from plants.simulation import check_domain, input_trajectory
+
+    method = SAMPLED_METHOD if method is None else method
+    if method not in INTERVAL_METHODS:
+        raise SimulationError(f"sampled engine loop: unknown integration method "
+                              f"{method!r} (use {', '.join(INTERVAL_METHODS)})")
+    parts = sampled_engine_loop(cl)
+    held, law = parts["held"], parts["law"]
+    dt = law.sample_time
+    t = np.asarray(t, dtype=float)
+    n = int(round(t[-1] / dt))
+    idx = np.rint(t / dt).astype(int)
+    if abs(t[0]) > 1e-12 or np.any(np.abs(idx * dt - t) > 1e-9 * max(1.0, t[-1])):
+        raise SimulationError(f"sampled engine loop: the output grid must lie on the ECU's "
+                              f"{dt:g} s samples from 0")
+    times = np.arange(n + 1) * dt
+    P = cl.plant
+    base = np.asarray(x0.inputs, dtype=float)
+    u_at, u_mid = input_trajectory(P, times, dict(inputs or {}), base)
+    nq = law.nstates
+    xs0 = np.asarray(x0.states, dtype=float)
+    nc = held.nstates
+    if xs0.size != nc + nq:
+        raise SimulationError("sampled engine loop: the initial state is not the "
+                              "closed loop's")
+    scale = held.state_scales()
+    nd = parts["delay"].nstates
+    built = _sampled_step(cl, rtol, atol, method)
+    if n not in built["runs"]:
+        built["runs"][n] = built["step"].mapaccum("engine_ecu_run", n)
     w0 = float(P.output(xs0, base)[P.output_index("fuel_demand")])
     carry0 = np.concatenate([xs0[:nc] / scale, xs0[nc:], np.full(nd, w0)])
-    carries, records = run_samples(step.mapaccum("engine_ecu_run", n), carry0, u_mid,
-                                   times, "sampled engine loop")
+    carries, records = run_samples(built["runs"][n], carry0, u_mid, times,
+                                   "sampled engine loop")
     xc = carries[:nc] * scale[:, None]
     # the held part's inputs at each sample: the applied demand, the others as sampled
     uh = np.empty((held.ninputs, n + 1))
     for k, name in enumerate(held.input_names):
         uh[k] = u_at[P.input_index(name)] if name != "fuel_demand" else \
             np.append(records[2], records[2, -1])
-    check_domain(held, times, xc, uh)  # nothing non-physical is returned
-    yh = np.asarray(held.h_function.map(n + 1)(xc, uh, held.parameter_vector))
+    yh = _held_outputs(cl, xc, uh, method)
+    check_domain(held, times, xc, uh, yh)  # nothing non-physical is returned
     # the law's outputs at the last sample, for a full record
-    measure = ca.Function("engine_ecu_measure", [z, w],
-                          [ca.vertcat(*[meas[k_] for k_ in law.input_names])])
     _, w_last, k_last = law.step(carries[nc:nc + nq, -1],
-                                 np.asarray(measure(carries[:nc, -1], u_at[:, -1])).ravel())
+                                 np.asarray(built["measure"](carries[:nc, -1],
+                                                             u_at[:, -1])).ravel())
     out = {"time": t}
     for k, name in enumerate(held.output_names):
         out[name] = yh[k][idx]
