@@ -537,15 +537,17 @@ def _sampled_step(cl: ClosedLoopEngine, rtol: float, atol: float, method: str) -
     return parts[key]
 
 
-#: samples per call of the compiled output map (the last call padded)
+#: samples per call of the compiled output maps (the last call padded)
 _OUTPUT_CHUNK = 1001
 
 
-def _held_outputs(cl: ClosedLoopEngine, x: np.ndarray, u: np.ndarray, method: str
-                  ) -> np.ndarray:
+def _held_outputs(cl: ClosedLoopEngine, x: np.ndarray, u: np.ndarray, method: str,
+                  domain_only: bool = False) -> np.ndarray:
     """The continuous part's outputs at the samples (columns of ``x``, ``u``): on the fast
     path one compiled map of :data:`_OUTPUT_CHUNK` columns, chunk by chunk (the outputs
-    hold the surge lines' Newton steps: interpreted, they cost more than the run)."""
+    hold the surge lines' Newton steps: interpreted, they cost more than the run).
+    ``domain_only``: only the outputs the physical domain bounds, the other rows NaN (what
+    :func:`plants.simulation.check_domain` reads, a sixth of the graph)."""
     from plants.compiled import compiled_graph
 
     parts = sampled_engine_loop(cl)
@@ -553,18 +555,23 @@ def _held_outputs(cl: ClosedLoopEngine, x: np.ndarray, u: np.ndarray, method: st
     if method != "rodas3":  # the reference path: the graph as it is
         return np.asarray(held.h_function.map(x.shape[1])(x, u, held.parameter_vector))
     width = _OUTPUT_CHUNK
-    if "output_map" not in parts:
-        parts["output_map"] = compiled_graph(held.h_function.map(
-            "engine_sampled_outputs", "serial", width, [2], []))
-    fmap = parts["output_map"]
+    key = "domain_map" if domain_only else "output_map"
+    if key not in parts:
+        rows = sorted({held.output_index(b.name) for b in held.domain
+                       if b.name not in held.state_names}) if domain_only \
+            else list(range(held.noutputs))
+        fn = ca.Function("engine_sampled_" + key, [held.x, held.u, held.p], [held.h[rows]])
+        parts[key] = (rows, compiled_graph(fn.map(f"engine_sampled_{key}s", "serial",
+                                                  width, [2], [])))
+    rows, fmap = parts[key]
     m = x.shape[1]
-    ys = np.empty((held.noutputs, m))
+    ys = np.full((held.noutputs, m), np.nan)
     for k0 in range(0, m, width):
         k1 = min(k0 + width, m)
         xa = np.repeat(x[:, k1 - 1:k1], width, axis=1)  # padded with a physical point
         ua = np.repeat(u[:, k1 - 1:k1], width, axis=1)
         xa[:, :k1 - k0], ua[:, :k1 - k0] = x[:, k0:k1], u[:, k0:k1]
-        ys[:, k0:k1] = np.asarray(fmap(xa, ua, held.parameter_vector))[:, :k1 - k0]
+        ys[rows, k0:k1] = np.asarray(fmap(xa, ua, held.parameter_vector))[:, :k1 - k0]
     return ys
 
 
@@ -645,8 +652,13 @@ def simulate_sampled_engine(cl: ClosedLoopEngine, t, x0, inputs=None, *, rtol: f
     for k, name in enumerate(held.input_names):
         uh[k] = u_at[P.input_index(name)] if name != "fuel_demand" else \
             np.append(records[2], records[2, -1])
-    yh = _held_outputs(cl, xc, uh, method)
-    check_domain(held, times, xc, uh, yh)  # nothing non-physical is returned
+    if method == "rodas3":  # the bounded outputs at every sample, all at the grid's
+        check_domain(held, times, xc, uh, _held_outputs(cl, xc, uh, method, True))
+        yh = np.empty((held.noutputs, n + 1))
+        yh[:, idx] = _held_outputs(cl, xc[:, idx], uh[:, idx], method)
+    else:
+        check_domain(held, times, xc, uh)  # nothing non-physical is returned
+        yh = np.asarray(held.h_function.map(n + 1)(xc, uh, held.parameter_vector))
     # the law's outputs at the last sample, for a full record
     _, w_last, k_last = law.step(carries[nc:nc + nq, -1],
                                  np.asarray(built["measure"](carries[:nc, -1],
