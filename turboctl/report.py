@@ -37,7 +37,7 @@ from .report_html import (
 # matplotlib) stay inside the functions that use them: `turboctl --help` loads every
 # command module, and they would add about a second to it.
 
-__all__ = ["render_report", "summary", "write_report", "is_report_folder",
+__all__ = ["render_report", "render_figures", "summary", "write_report", "is_report_folder",
            "check_report_folder", "REPORT_FORMAT", "REPORT_MARKER"]
 
 #: The format tag of ``summary.json``: the marker of a folder turboctl wrote.
@@ -49,7 +49,20 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_") or "x"
 
 
+def render_figures(sections: list[Section]) -> None:
+    """Render every figure of ``sections`` (and their subsections) now, keeping the PNG on
+    its :class:`~validation.results.FigureSpec` (``spec.png``) for :func:`write_report`:
+    the report calls it in the worker process that computed the sections
+    (:func:`validation.report_content.build_sections`), so figures render on every core."""
+    for section in sections:
+        for spec in section.figures:
+            spec.png = _figure_png(spec)
+        render_figures(section.subsections)
+
+
 def _figure_png(spec) -> str:
+    if getattr(spec, "png", None):  # rendered where it was computed (render_figures)
+        return spec.png
     import matplotlib
 
     matplotlib.use("Agg")

@@ -17,35 +17,35 @@ from .compare import compare_data
 from .engine_closed_loop import engine_sections
 from .engine_transients import transient_sections
 from .estimation import fit_data
-from .loop_validation import loop_sections, validated_loops
+from .loop_validation import validate_loop, validated_loops
 from .results import FigureSpec, Section, Table, check_le, guarded
 from .seed import seed_sections
 
-__all__ = ["report_parts", "build_sections", "load_loop_artifacts", "report_jobs"]
+__all__ = ["report_parts", "build_sections", "load_loop_artifacts", "report_jobs",
+           "report_steps", "SplitPart", "PREREQUISITES"]
 
 
-def _seed_part(quick: bool) -> list[Section]:
-    seed = seed_sections(quick)
-    return [Section("seed", "Seed reproduction", "The toolbox's counterparts of the seed "
-                    "paper's figures, each with its claim checked.", subsections=seed)]
+def _seed_section(seed: list[Section]) -> Section:
+    return Section("seed", "Seed reproduction", "The toolbox's counterparts of the seed "
+                    "paper's figures, each with its claim checked.", subsections=seed)
 
 
-def _engine_part(quick: bool) -> list[Section]:
-    return [Section("engine", "Engine studies in closed loop", "The nonlinear engine under "
+def _engine_section(studies: list[Section]) -> Section:
+    return Section("engine", "Engine studies in closed loop", "The nonlinear engine under "
                     "its governor and TIT / HP-speed limiters (FCU loop as a lag, vanes on "
                     "their schedules): load acceptance, limiter engagement, and the effect "
                     "of fuel flow and of air flow (IGV, PTS) on the dynamic performance.",
-                    subsections=engine_sections(quick))]
+                    subsections=studies)
 
 
-def _transient_part(quick: bool) -> list[Section]:
-    return [Section("transients", "Engine transients on the coupled plant", "The coupled "
+def _transient_section(transients: list[Section]) -> Section:
+    return Section("transients", "Engine transients on the coupled plant", "The coupled "
                     "turboshaft (engine + FCU + IGV and PTS EHSAs) under the sampled ECU "
                     "running the designed position loops and the governor/limiter "
                     "selection: idle -> maximum acceleration, maximum -> idle deceleration, "
                     "full load dump, load acceptance 50 -> 100 %, at the cold, standard, hot "
                     "and 3000 m days (--quick: the load acceptance at ISA).",
-                    subsections=transient_sections(quick))]
+                    subsections=transients)
 
 
 def load_loop_artifacts(files: list | None) -> dict:
@@ -67,10 +67,6 @@ def load_loop_artifacts(files: list | None) -> dict:
             raise DesignError(f"{path}: a second {kind} artifact for loop {loop!r}")
         out[loop][kind] = art
     return out
-
-
-def _loops_part(quick: bool, artifacts: dict | None = None) -> list[Section]:
-    return loop_sections(quick, artifacts=artifacts)
 
 
 def data_section(plant_name: str, files: list, free: list | None = None) -> Section:
@@ -103,27 +99,112 @@ def data_section(plant_name: str, files: list, free: list | None = None) -> Sect
     return sec
 
 
+class SplitPart:
+    """A report part that may run as several jobs (on several processes).
+
+    Called as ``part(quick)`` it computes the whole part in this process (what a caller
+    of :func:`report_parts` gets); :meth:`jobs` gives the same work as independent
+    ``(key, title, fn(note) -> list[Section])`` jobs, and :meth:`assemble` puts their
+    sections together as the whole part's (same sections, same order). ``needs``: the
+    process-wide prerequisite the jobs share (:data:`PREREQUISITES`), computed once
+    before the workers that run them fork, so they inherit it instead of each computing
+    it again."""
+
+    def __init__(self, jobs: Callable, assemble: Callable = list, needs: str | None = None):
+        self._jobs, self._assemble, self.needs = jobs, assemble, needs
+
+    def jobs(self, quick: bool) -> list[tuple[str, str, Callable]]:
+        return self._jobs(quick)
+
+    def assemble(self, sections: list[Section]) -> list[Section]:
+        return self._assemble(sections)
+
+    def __call__(self, quick: bool) -> list[Section]:
+        out: list[Section] = []
+        for key, title, fn in self.jobs(quick):
+            out.extend(guarded(key, title, lambda fn=fn: fn(_quiet)))
+        return self.assemble(out)
+
+
+def _quiet(text: str) -> None:
+    """The note of a job run without a progress bar."""
+
+
+def _engine_prerequisite() -> None:
+    """The engine plant, its outer loop (tuned: the costliest step shared by the engine
+    studies and the transients) and the coupled ECU model, built in this process."""
+    from .engine_closed_loop import engine_design
+    from .engine_transients import coupled_engine_ecu
+
+    engine_design()
+    coupled_engine_ecu()
+
+
+#: prerequisites shared by several jobs: name -> function computing them in-process
+PREREQUISITES: dict[str, Callable[[], None]] = {"engine": _engine_prerequisite}
+
+
+def _loop_jobs(quick: bool, artifacts: dict | None):
+    artifacts = artifacts or {}
+
+    def job(name, given):
+        return lambda note: validate_loop(name, quick, note, schedule=given.get("schedule"),
+                                          design=given.get("design"))
+
+    return [(f"loop_{n}", f"loop {n}", job(n, artifacts.get(n, {})))
+            for n in validated_loops()]
+
+
+def _engine_jobs(quick: bool):
+    return [("engine", "engine studies", lambda note: engine_sections(quick, note))]
+
+
+def _transient_jobs(quick: bool):
+    """The transients as :func:`validation.engine_transients.transient_sections` computes
+    them, one job per manoeuvre (every day; quick: the load acceptance at ISA, one job)."""
+    from . import engine_transients as et
+
+    if quick:
+        return [("transients", "engine transients", lambda note: transient_sections(True))]
+
+    def job(key):
+        return lambda note: et.manoeuvre_section(et.coupled_engine_ecu(), key,
+                                                 list(et.DAYS.values()), duration=None)
+
+    return [(f"transient_{k}", f"transient {et.MANOEUVRES[k][0]}", job(k))
+            for k in et.MANOEUVRES]
+
+
+def _seed_jobs(quick: bool):
+    return [("seed", "seed reproduction", lambda note: seed_sections(quick))]
+
+
 def report_parts(data: dict | None = None, artifacts: dict | None = None
                  ) -> list[tuple[str, str, Callable[[bool], list[Section]]]]:
     """The report's parts, in order; ``data`` = ``{"plant", "files", "free"}`` adds the
     measured-data part; ``artifacts`` (:func:`load_loop_artifacts`) replace the shipped
-    designs and schedules in the loop sections."""
+    designs and schedules in the loop sections. Each part's function is a
+    :class:`SplitPart` (or a plain ``fn(quick)``: one job)."""
     parts = [("loops", "position loops",
-              lambda quick: _loops_part(quick, artifacts)),
-             ("engine", "engine studies", _engine_part),
-             ("transients", "engine transients", _transient_part),
-             ("seed", "seed reproduction", _seed_part)]
+              SplitPart(lambda quick: _loop_jobs(quick, artifacts))),
+             ("engine", "engine studies",
+              SplitPart(_engine_jobs, lambda secs: [_engine_section(secs)], "engine")),
+             ("transients", "engine transients",
+              SplitPart(_transient_jobs, lambda secs: [_transient_section(secs)],
+                        "engine")),
+             ("seed", "seed reproduction",
+              SplitPart(_seed_jobs, lambda secs: [_seed_section(secs)]))]
     if data and data.get("files"):
         parts.append(("data", "measured data", lambda quick: [data_section(
             data.get("plant", "igv"), list(data["files"]), data.get("free"))]))
     return parts
 
 
-#: the parts in the order they are handed to the workers: the longest first, so that the
-#: two cores finish together (measured: the transients, then the loops)
-_LONGEST_FIRST = ("transients", "loops", "engine", "seed", "data")
-#: the parts of a forked run, set before the workers fork (they inherit it)
-_FORKED: dict = {}
+#: estimated cost of a job [s on one core], by key (the longest start first, so that the
+#: cores finish together); a job not listed counts as 2 s
+_JOB_COST = {"engine": 12.0, "transient_accel": 6.0, "transient_decel": 5.0,
+             "transient_dump": 5.0, "transient_accept": 5.0, "transients": 4.0,
+             "loop_fcu": 5.0, "loop_igv": 4.0, "loop_pts": 4.0, "seed": 2.0, "data": 3.0}
 
 
 def report_jobs() -> int:
@@ -140,70 +221,205 @@ def report_jobs() -> int:
     return 2 if (os.cpu_count() or 1) >= 2 else 1
 
 
-def _run_forked(index: int) -> bytes:
-    """One part in a worker (forked: the part's function is inherited, not pickled),
-    its sections returned pickled by value (figures draw with closures)."""
+def _expand(parts, quick: bool) -> list[dict]:
+    """Every part's jobs, in the report's order: ``{part, key, title, fn, needs, cost}``
+    (``fn(note) -> list[Section]``)."""
+    jobs = []
+    for i, (key, title, fn) in enumerate(parts):
+        if isinstance(fn, SplitPart):
+            for k, t, f in fn.jobs(quick):
+                jobs.append({"part": i, "key": k, "title": t, "fn": f, "needs": fn.needs})
+        else:
+            jobs.append({"part": i, "key": key, "title": title,
+                         "fn": lambda note, fn=fn: fn(quick), "needs": None})
+    for j in jobs:
+        j["cost"] = _JOB_COST.get(j["key"], 2.0)
+    return jobs
+
+
+def report_steps(quick: bool, data: dict | None = None, artifacts: dict | None = None) -> int:
+    """The progress bar's steps of :func:`build_sections`: one per job."""
+    parts = report_parts(data, artifacts) if artifacts else report_parts(data)
+    return len(_expand(parts, quick))
+
+
+def _assemble(parts, jobs: list[dict], results: dict) -> list[Section]:
+    sections: list[Section] = []
+    for i, (_key, _title, fn) in enumerate(parts):
+        got = [s for n, j in enumerate(jobs) if j["part"] == i for s in results[n]]
+        sections.extend(fn.assemble(got) if isinstance(fn, SplitPart) else got)
+    return sections
+
+
+class _Progress:
+    """The caller's progress object shared by the worker processes: the step count is
+    kept in shared memory (each step is printed by the process that made it, at once),
+    and ``note`` lines report grid points and studies as they end."""
+
+    def __init__(self, progress, counter=None):
+        self.progress, self.counter = progress, counter
+
+    def step(self, title: str) -> None:
+        if not self.progress:
+            return
+        if self.counter is None:
+            self.progress(title)
+            return
+        with self.counter.get_lock():
+            if hasattr(self.progress, "done"):
+                self.progress.done = self.counter.value
+            self.progress(title)
+            self.counter.value += 1
+
+    def note(self, text: str) -> None:
+        note = getattr(self.progress, "note", None)
+        if note:
+            if self.counter is None:
+                note(text)
+                return
+            with self.counter.get_lock():
+                note(text)
+
+
+def _run_job(job: dict, progress: _Progress, render) -> tuple[list[Section], str]:
+    """A job's sections (guarded; their figures rendered by ``render``) and the
+    progress step that reports it: its title and wall time."""
+    import time
+
+    t0 = time.perf_counter()
+    sections = guarded(job["key"], job["title"], lambda: job["fn"](progress.note))
+    if render is not None:
+        render(sections)
+    return sections, f"{job['title']} ({time.perf_counter() - t0:.1f} s)"
+
+
+def _here(job: dict, progress: _Progress, render) -> list[Section]:
+    sections, step = _run_job(job, progress, render)
+    progress.step(step)
+    return sections
+
+
+def _worker(lanes, jobs, counters, folder, progress, render) -> None:
+    """A forked worker: claims the next job of its lanes (shared counters: the
+    longest first) until none is left; each job's sections pickled by value into
+    ``folder`` (figures draw with closures), written whole or not at all."""
+    import os
+
     import cloudpickle
 
-    key, title, fn = _FORKED["parts"][index]
-    return cloudpickle.dumps(guarded(key, title, lambda: fn(_FORKED["quick"])))
+    for lane in lanes:
+        order, counter = jobs[lane], counters[lane]
+        while True:
+            with counter.get_lock():
+                k = counter.value
+                counter.value += 1
+            if k >= len(order):
+                break
+            n = order[k]
+            sections, step = _run_job(jobs["all"][n], progress, render)
+            try:
+                data = cloudpickle.dumps(sections)
+            except Exception:  # sections that do not pickle: the parent runs the job again
+                continue
+            tmp = os.path.join(folder, f".{n}.tmp")
+            with open(tmp, "wb") as fh:
+                fh.write(data)
+            os.replace(tmp, os.path.join(folder, f"{n}.pkl"))
+            progress.step(step)
 
 
-def _in_parallel(parts, quick: bool, jobs: int, progress) -> dict:
-    """Every part on ``jobs`` forked workers, the longest first; ``{index: sections}``.
-    A part whose worker fails (a crash, sections that do not pickle) runs again here, so
-    the report's content never depends on the way it was computed."""
+def _in_parallel(parts, quick: bool, jobs_n: int, progress, render) -> list[Section]:
+    """The jobs on ``jobs_n`` forked workers. Jobs without a prerequisite start at once
+    (on ``jobs_n - 1`` workers while this process computes the prerequisites of the
+    others, on all of them when there are none); once the prerequisites are computed,
+    workers forked from here (so inheriting them) take the jobs that need them, then any
+    left, keeping ``jobs_n`` processes busy. A job whose worker died or whose sections do
+    not pickle runs again here: the report's content never depends on the way it was
+    computed."""
     import multiprocessing as mp
     import pickle
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    import shutil
+    import tempfile
+    from multiprocessing.connection import wait
 
-    _FORKED.update(parts=parts, quick=quick)
-    order = sorted(range(len(parts)), key=lambda i: (
-        _LONGEST_FIRST.index(parts[i][0]) if parts[i][0] in _LONGEST_FIRST else 99, i))
-    done: dict = {}
-    pool = ProcessPoolExecutor(max_workers=min(jobs, len(parts)),
-                               mp_context=mp.get_context("fork"))
+    ctx = mp.get_context("fork")
+    jobs = _expand(parts, quick)
+    by_cost = sorted(range(len(jobs)), key=lambda n: (-jobs[n]["cost"], n))
+    lanes = {"free": [n for n in by_cost if not jobs[n]["needs"]],
+             "needs": [n for n in by_cost if jobs[n]["needs"]], "all": jobs}
+    counters = {"free": ctx.Value("i", 0), "needs": ctx.Value("i", 0)}
+    shared = _Progress(progress, ctx.Value("i", getattr(progress, "done", 0)))
+    folder = tempfile.mkdtemp(prefix="turboctl-report-")
+    procs = []
+
+    def start(which):
+        p = ctx.Process(target=_worker, args=(which, lanes, counters, folder, shared, render))
+        p.start()
+        procs.append(p)
+
+    def left(lane):
+        return counters[lane].value < len(lanes[lane])
+
     try:
-        futures = {pool.submit(_run_forked, i): i for i in order}
-        for fut in as_completed(futures):
-            i = futures[fut]
+        needs = sorted({jobs[n]["needs"] for n in lanes["needs"]})
+        first = min(len(lanes["free"]), jobs_n - 1 if needs else jobs_n)
+        for _ in range(first):
+            start(("free",))
+        for name in needs:
             try:
-                done[i] = pickle.loads(fut.result())
-            except Exception:  # the worker died or its result did not pickle: run it here
-                key, title, fn = parts[i]
-                done[i] = guarded(key, title, lambda fn=fn: fn(quick))
-            if progress:
-                progress(parts[i][1])
+                PREREQUISITES[name]()
+            except Exception:  # the jobs meet the same failure, each a failed check
+                pass
+        while left("needs") or left("free"):
+            alive = [p for p in procs if p.is_alive()]
+            if len(alive) < jobs_n:
+                start(("needs", "free"))
+            else:
+                wait([p.sentinel for p in alive])
+        for p in procs:
+            p.join()
+        results = {}
+        for n, job in enumerate(jobs):
+            path = f"{folder}/{n}.pkl"
+            try:
+                with open(path, "rb") as fh:
+                    results[n] = pickle.loads(fh.read())
+            except Exception:  # the worker died or the result did not travel: run it here
+                results[n] = _here(job, shared, render)
+        if hasattr(progress, "done"):  # the steps the workers made, for the caller's next
+            progress.done = shared.counter.value
     finally:
-        pool.shutdown(wait=False, cancel_futures=True)
-        _FORKED.clear()
-    return done
+        for p in procs:
+            if p.is_alive():
+                p.kill()
+        shutil.rmtree(folder, ignore_errors=True)
+    return _assemble(parts, jobs, results)
 
 
 def build_sections(quick: bool = False, progress=None, data: dict | None = None,
-                   artifacts: dict | None = None) -> list[Section]:
+                   artifacts: dict | None = None, render=None) -> list[Section]:
     """Run every part; a part that raises becomes a section with one failed check.
 
-    The parts run on :func:`report_jobs` processes (forked workers, the longest part
-    first; the sections come back in the report's order, the same content as one after
-    the other). ``progress(title)`` is called as each part ends; ``progress.note(text)``,
-    where the progress object has it, at the start.
+    The parts' jobs (:class:`SplitPart`) run on :func:`report_jobs` processes (forked
+    workers, the longest job first, the prerequisites shared by several jobs computed
+    once: :func:`_in_parallel`); the sections come back in the report's order, the same
+    content as one after the other. ``progress(title)`` is called as each job ends,
+    ``progress.note(text)``, where the progress object has it, at the start and as the
+    grid points and studies inside a job end. ``render(sections)``, if given, is called
+    on each job's sections where they were computed (the report renders its figures
+    there, on every core).
     """
-    sections: list[Section] = []
     # report_parts(data) stays callable with one argument (the tests replace it)
     parts = report_parts(data, artifacts) if artifacts else report_parts(data)
     jobs = report_jobs()
     note = getattr(progress, "note", None)
+    n = len(_expand(parts, quick))
+    procs = min(jobs, n)
     if note:
-        note(f"computing {len(parts)} parts ({', '.join(p[1] for p in parts)}) on "
-             f"{min(jobs, len(parts))} process{'es' if min(jobs, len(parts)) > 1 else ''}")
-    if jobs > 1 and len(parts) > 1:
-        done = _in_parallel(parts, quick, jobs, progress)
-        for i in range(len(parts)):
-            sections.extend(done[i])
-        return sections
-    for key, title, fn in parts:
-        sections.extend(guarded(key, title, lambda fn=fn: fn(quick)))
-        if progress:
-            progress(title)
-    return sections
+        note(f"computing {len(parts)} parts ({', '.join(p[1] for p in parts)}) as {n} "
+             f"jobs on {procs} process{'es' if procs > 1 else ''}")
+    if jobs > 1 and n > 1:
+        return _in_parallel(parts, quick, jobs, progress, render)
+    local = _Progress(progress)
+    results = {k: _here(j, local, render) for k, j in enumerate(_expand(parts, quick))}
+    return _assemble(parts, _expand(parts, quick), results)

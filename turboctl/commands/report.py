@@ -90,16 +90,20 @@ def check_data(args) -> None:
 
 
 def run(args):
-    from validation.report_content import build_sections, load_loop_artifacts, report_parts
+    bar = ProgressBar(1, "report")
+    if not (args.data or args.fit or args.design):  # nothing to refuse up front: say so now
+        bar.note("loading the toolbox")
+    from validation.report_content import build_sections, load_loop_artifacts, report_steps
 
-    from ..report import summary, write_report
+    from ..report import render_figures, summary, write_report
 
     check_data(args)
     data = {"plant": args.data_plant, "files": args.data, "free": args.fit} if args.data \
         else None
     artifacts = load_loop_artifacts(args.design)
-    bar = ProgressBar(len(report_parts(data)) + 1, "report")
-    sections = build_sections(args.quick, progress=bar, data=data, artifacts=artifacts)
+    bar.total = report_steps(args.quick, data, artifacts) + 1
+    sections = build_sections(args.quick, progress=bar, data=data, artifacts=artifacts,
+                              render=render_figures)
     if args.robust:
         from validation.robust import robust_sections
 
