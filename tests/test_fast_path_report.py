@@ -173,3 +173,37 @@ def test_transient_jobs_are_transient_sections(monkeypatch):
     got = [s for k, t, fn in jobs for s in guarded(k, t, lambda fn=fn: fn(print))]
     assert calls == reference and [s.key for s in got] == [s.key for s in expected]
     assert [k for k, _t, _f in jobs] == [s.key for s in expected]
+
+
+def test_engine_jobs_are_engine_sections(monkeypatch):
+    """The report's engine-study jobs call what engine_sections calls, with the same
+    arguments, keys and titles (recorded on stand-ins for the studies)."""
+    from validation import engine_closed_loop as ecl
+
+    calls = []
+
+    class Model:
+        engine = "engine"
+
+    def stand_in(name):
+        def fn(*args, **kwargs):
+            calls.append((name, tuple(type(a).__name__ if isinstance(a, Model) else a
+                                      for a in args), kwargs))
+            return Section(f"s{len(calls)}", name)
+        return fn
+
+    for name in ("load_acceptance", "_without_limiters", "limiter_engagement",
+                 "protection_transients", "fuel_flow_effect", "air_flow_effect"):
+        monkeypatch.setattr(ecl, name, stand_in(name))
+    monkeypatch.setattr(ecl, "closed_loop_engine", Model)
+    monkeypatch.setattr(report_content, "_SHARED", {})
+    for quick in (False, True):
+        titles = []
+        expected = ecl.engine_sections(quick, progress=titles.append)
+        reference = list(calls)
+        calls.clear()
+        jobs = report_content._engine_jobs(quick)
+        got = [s for k, t, fn in jobs for s in guarded(k, t, lambda fn=fn: fn(print))]
+        assert calls == reference and len(got) == len(expected)
+        assert [t for _k, t, _f in jobs] == titles
+        calls.clear()

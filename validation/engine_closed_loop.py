@@ -475,7 +475,7 @@ def _sampled_step(cl: ClosedLoopEngine, rtol: float, atol: float, method: str) -
     from plants.simulation import interval_integrator_of
 
     parts = sampled_engine_loop(cl)
-    key = ("step", rtol, atol, method)
+    key = ("step", rtol, atol, method, SAMPLED_RODAS3_STEPS)
     if key in parts:
         return parts[key]
     held, law, delay = parts["held"], parts["law"], parts["delay"]

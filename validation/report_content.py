@@ -14,7 +14,6 @@ from design.artifacts import load_artifact
 from design.errors import DesignError
 
 from .compare import compare_data
-from .engine_closed_loop import engine_sections
 from .engine_transients import transient_sections
 from .estimation import fit_data
 from .loop_validation import validate_loop, validated_loops
@@ -138,6 +137,11 @@ def _engine_prerequisite() -> None:
 
     engine_design()
     coupled_engine_ecu()
+    _closed_loop_engine()
+
+
+#: what the prerequisites built, inherited by the workers forked after them
+_SHARED: dict = {}
 
 
 #: prerequisites shared by several jobs: name -> function computing them in-process
@@ -155,8 +159,40 @@ def _loop_jobs(quick: bool, artifacts: dict | None):
             for n in validated_loops()]
 
 
+def _closed_loop_engine():
+    """The closed-loop engine the studies share (built once per process, as
+    :func:`validation.engine_closed_loop.engine_sections` builds it)."""
+    from . import engine_closed_loop as ecl
+
+    if "cl" not in _SHARED:
+        _SHARED["cl"] = ecl.closed_loop_engine()
+    return _SHARED["cl"]
+
+
 def _engine_jobs(quick: bool):
-    return [("engine", "engine studies", lambda note: engine_sections(quick, note))]
+    """The engine studies as :func:`validation.engine_closed_loop.engine_sections` runs
+    them (same functions, arguments, keys and titles; tests/test_fast_path_report.py
+    holds the two together), one job per study."""
+    from . import engine_closed_loop as ecl
+
+    duration = 20.0
+    model = _closed_loop_engine
+    studies = [
+        ("engine_load", "load acceptance",
+         lambda: ecl.load_acceptance(model(), duration=duration)),
+        ("engine_load_no_limiters", "load acceptance without limiters",
+         lambda: ecl._without_limiters(model(), duration)),
+        ("engine_limiter", "limiter engagement",
+         lambda: ecl.limiter_engagement(model(), duration=duration)),
+        ("engine_protection", "protection transients",
+         lambda: ecl.protection_transients(model(), duration=duration)),
+        ("engine_fuel", "effect of fuel flow",
+         lambda: ecl.fuel_flow_effect(model().engine, duration=10.0 if quick else 20.0)),
+        ("engine_air", "effect of air flow",
+         lambda: ecl.air_flow_effect(model(), duration=10.0 if quick else 20.0,
+                                     closed_duration=10.0 if quick else 15.0)),
+    ]
+    return [(key, f"engine {title}", lambda note, fn=fn: fn()) for key, title, fn in studies]
 
 
 def _transient_jobs(quick: bool):
@@ -202,9 +238,11 @@ def report_parts(data: dict | None = None, artifacts: dict | None = None
 
 #: estimated cost of a job [s on one core], by key (the longest start first, so that the
 #: cores finish together); a job not listed counts as 2 s
-_JOB_COST = {"engine": 12.0, "transient_accel": 6.0, "transient_decel": 5.0,
-             "transient_dump": 5.0, "transient_accept": 5.0, "transients": 4.0,
-             "loop_fcu": 5.0, "loop_igv": 4.0, "loop_pts": 4.0, "seed": 2.0, "data": 3.0}
+_JOB_COST = {"transient_accel": 6.0, "transient_decel": 5.0, "transient_dump": 5.0,
+             "transient_accept": 5.0, "transients": 4.0, "loop_fcu": 5.0, "loop_igv": 4.0,
+             "loop_pts": 4.0, "seed": 2.0, "data": 3.0, "engine_protection": 3.0,
+             "engine_air": 3.0, "engine_load": 2.0, "engine_limiter": 2.0,
+             "engine_load_no_limiters": 1.0, "engine_fuel": 0.5}
 
 
 def report_jobs() -> int:
@@ -286,11 +324,12 @@ def _run_job(job: dict, progress: _Progress, render) -> tuple[list[Section], str
     progress step that reports it: its title and wall time."""
     import time
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     sections = guarded(job["key"], job["title"], lambda: job["fn"](progress.note))
     if render is not None:
         render(sections)
-    return sections, f"{job['title']} ({time.perf_counter() - t0:.1f} s)"
+    return sections, (f"{job['title']} ({time.perf_counter() - t0:.1f} s, CPU "
+                      f"{time.process_time() - c0:.1f} s)")
 
 
 def _here(job: dict, progress: _Progress, render) -> list[Section]:
