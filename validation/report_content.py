@@ -236,13 +236,14 @@ def report_parts(data: dict | None = None, artifacts: dict | None = None
     return parts
 
 
-#: estimated cost of a job [s on one core], by key (the longest start first, so that the
-#: cores finish together); a job not listed counts as 2 s
-_JOB_COST = {"transient_accel": 6.0, "transient_decel": 5.0, "transient_dump": 5.0,
-             "transient_accept": 5.0, "transients": 4.0, "loop_fcu": 5.0, "loop_igv": 4.0,
-             "loop_pts": 4.0, "seed": 2.0, "data": 3.0, "engine_protection": 3.0,
-             "engine_air": 3.0, "engine_load": 2.0, "engine_limiter": 2.0,
-             "engine_load_no_limiters": 1.0, "engine_fuel": 0.5}
+#: estimated cost of a job [s on one core, measured: the CPU time its progress step
+#: shows], by key (the longest start first, so that the cores finish together); a job not
+#: listed counts as 2 s
+_JOB_COST = {"transient_accel": 6.6, "transient_decel": 5.9, "transient_accept": 5.2,
+             "transient_dump": 3.8, "transients": 4.0, "loop_fcu": 3.6, "loop_igv": 3.4,
+             "loop_pts": 3.4, "seed": 1.8, "data": 3.0, "engine_protection": 4.2,
+             "engine_air": 3.6, "engine_limiter": 2.3, "engine_load": 1.3,
+             "engine_load_no_limiters": 1.3, "engine_fuel": 0.6}
 
 
 def report_jobs() -> int:
