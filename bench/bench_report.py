@@ -5,8 +5,10 @@ Prints the wall time (target: under 20 s on 2 cores with a warm compile cache; c
 under twice that), the CPU time of the command and its workers (user + system: on a
 machine shared with other work, wall / CPU says how much of it the report got), the
 time of the first progress line on stderr (target: within 2 s) and the peak memory of
-the largest process. ``--cold`` runs with an empty compile cache (``TURBOCTL_CACHE`` a new
-folder); ``--quick`` the quick report.
+the largest process, and each job's wall and CPU time as its progress step reports them
+(the report's parts run as jobs on two processes: validation.report_content). The load
+average before and after says how busy the machine was. ``--cold`` runs with an empty
+compile cache (``TURBOCTL_CACHE`` a new folder); ``--quick`` the quick report.
 
 Run: ``python bench/bench_report.py [--quick] [--cold]``
 """
@@ -14,6 +16,7 @@ Run: ``python bench/bench_report.py [--quick] [--cold]``
 from __future__ import annotations
 
 import os
+import re
 import resource
 import subprocess
 import sys
@@ -33,6 +36,7 @@ def main() -> int:
         cmd = [sys.executable, "-m", "turboctl", "report", "--out", str(out), "--allow-fail"]
         if quick:
             cmd.append("--quick")
+        load_before = os.getloadavg()[0]
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -48,12 +52,22 @@ def main() -> int:
         peak_mib = after.ru_maxrss / 1024
         size = sum(p.stat().st_size for p in out.rglob("*") if p.is_file()) if out.exists() else 0
     print(stdout.strip())
+    steps = re.findall(r"\] +\d+/\d+ +([\d.]+)s (.+?) \(([\d.]+) s, CPU ([\d.]+) s\)",
+                       (first_line + err_rest).replace("\r", "\n"))
+    if steps:
+        print(f"{'job':48s} {'ended at':>9s} {'wall':>7s} {'CPU':>7s}")
+        for at, title, w, c in steps:
+            print(f"{title:48s} {float(at):8.1f}s {float(w):6.1f}s {float(c):6.1f}s")
+        print(f"{'jobs in total':48s} {'':9s} {sum(float(s[2]) for s in steps):6.1f}s "
+              f"{sum(float(s[3]) for s in steps):6.1f}s")
     if proc.returncode != 0:
         print((first_line + err_rest).strip()[-2000:])
     print(f"turboctl report{' --quick' if quick else ''} ({'cold' if cold else 'warm'} "
           f"compile cache): wall {wall:.1f} s (target < 20 s), CPU {cpu:.1f} s, first "
           f"progress line after {first:.2f} s (target < 2 s): {first_line.strip()!r}, peak "
-          f"memory {peak_mib:.0f} MiB, output {size / 1e6:.1f} MB, exit {proc.returncode}")
+          f"memory {peak_mib:.0f} MiB, output {size / 1e6:.1f} MB, exit {proc.returncode}, "
+          f"load average {load_before:.1f} before, {os.getloadavg()[0]:.1f} after (2 cores "
+          f"shared with that much other work stretch the wall time)")
     return 0
 
 

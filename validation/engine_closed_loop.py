@@ -20,7 +20,8 @@ controller and actuator numbers are constants:
 
 Its steady states are trimmed on it; the studies run it as the ECU does
 (:func:`simulate_sampled_engine`: the discrete :class:`design.ecu_law.LimiterSelectionLaw`
-every ECU sample, the engine, FCU lag and vane loops integrated by CVODES between). The
+every ECU sample, the engine, FCU lag and vane loops integrated between: one compiled
+RODAS3 step per sample, CVODES the reference: :data:`SAMPLED_METHOD`). The
 studies
 (:func:`load_acceptance`, :func:`limiter_engagement`, :func:`protection_transients`,
 :func:`fuel_flow_effect`,
