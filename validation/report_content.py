@@ -131,13 +131,37 @@ def _quiet(text: str) -> None:
 
 def _engine_prerequisite() -> None:
     """The engine plant, its outer loop (tuned: the costliest step shared by the engine
-    studies and the transients) and the coupled ECU model, built in this process."""
-    from .engine_closed_loop import engine_design
-    from .engine_transients import coupled_engine_ecu
+    studies and the transients), the closed-loop engine and the coupled ECU model, built
+    in this process; then one short run of each integration the jobs use, so that their
+    compiled functions are built (on a cold cache: compiled) once, here, not in every
+    worker (a failure here is not reported: the jobs meet it again and report it)."""
+    import numpy as np
 
-    engine_design()
-    coupled_engine_ecu()
-    _closed_loop_engine()
+    from . import engine_closed_loop as ecl
+    from . import engine_transients as et
+
+    ecl.engine_design()
+    model = et.coupled_engine_ecu()
+    cl = _closed_loop_engine()
+    warm_ups = [
+        # the sampled engine loop: its compiled sample, output and domain maps
+        lambda: ecl.simulate_sampled_engine(cl, [0.0, 0.001, 0.002],
+                                            cl.steady(cl.load_torque_for(1.0))),
+        # the engine's own fast path (the open-loop studies)
+        lambda: cl.engine.simulate([0.0, 1e-3], x0=ecl.engine_design()[0].nominal_state()),
+        # the coupled run of one chunk, from the ISA idle the acceleration starts at (the
+        # steady state is kept: the workers inherit it)
+        lambda: et.simulate_coupled(
+            model, model.steady(et.DAYS["isa"], model.idle()),
+            et.CHUNK_SAMPLES * model.sample_time, rtol=et.STUDY_RTOL,
+            atol=et.STUDY_ATOL, method=et.STUDY_METHOD),
+    ]
+    for warm_up in warm_ups:
+        try:
+            with np.errstate(all="ignore"):
+                warm_up()
+        except Exception:  # noqa: S112 - reported by the job that meets it
+            continue
 
 
 #: what the prerequisites built, inherited by the workers forked after them
