@@ -14,6 +14,7 @@ Cache folder: ``$TURBOCTL_CACHE``, else ``$XDG_CACHE_HOME/turboctl``, else
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import shutil
@@ -83,6 +84,30 @@ def _build(cc: str, library: Path, units: list[tuple[str, bytes, tuple[str, ...]
     return True
 
 
+@contextlib.contextmanager
+def _building(library: Path):
+    """Hold the build lock of ``library`` (a ``.lock`` file beside it, ``flock``): a
+    process that finds another one building the same library waits for it and then loads
+    the result instead of compiling it a second time (two report workers on a cold
+    cache). Without a lock (no ``fcntl``, a folder that refuses it) it builds anyway."""
+    try:
+        import fcntl
+
+        library.parent.mkdir(parents=True, exist_ok=True)
+        handle = open(library.parent / f".{library.name}.lock", "a")  # noqa: SIM115
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX)
+        except OSError:
+            pass
+        yield
+    finally:
+        handle.close()  # releases the lock
+
+
 def _simplified(function: ca.Function) -> ca.Function:
     """An SX ``function`` with its common subexpressions merged (``casadi.cse``: the same
     operations, shared, so the same numbers from less code); others unchanged."""
@@ -129,12 +154,15 @@ def compiled_graph(function: ca.Function, *, jacobian: bool = False,
                          + tag.encode()).hexdigest()[:20]
     library = cache_folder() / f"{name}-{'jac-' if jacobian else ''}{key}.so"
     if not library.exists():
-        simple = _simplified(function)
-        units = [(f"{name}.c", _source(simple), tuple(flags))]
-        if jacobian:
-            units.append((f"jac_{name}.c", _source(simple.jacobian()), JACOBIAN_FLAGS))
-        if not _build(cc, library, units):
-            return function
+        with _building(library):
+            if not library.exists():  # not built meanwhile by the lock's holder
+                simple = _simplified(function)
+                units = [(f"{name}.c", _source(simple), tuple(flags))]
+                if jacobian:
+                    units.append((f"jac_{name}.c", _source(simple.jacobian()),
+                                  JACOBIAN_FLAGS))
+                if not _build(cc, library, units):
+                    return function
     return ca.external(name, str(library))
 
 
@@ -173,18 +201,28 @@ def compiled(function: ca.Function) -> ca.Function:
     folder = cache_folder()
     library = folder / f"{name}-{key}.so"
     if not library.exists():
-        try:
-            folder.mkdir(parents=True, exist_ok=True)
-            with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as build:
-                c_file = Path(build, f"{name}.c")
-                c_file.write_bytes(source)
-                out = Path(build, f"{name}.so")
-                subprocess.run([cc, *COMPILE_FLAGS, "-o", str(out), str(c_file), "-lm"],
-                               check=True, capture_output=True, timeout=600)
-                os.replace(out, library)  # atomic: a reader sees no file or the whole one
-        except (OSError, subprocess.SubprocessError):
-            return function
+        with _building(library):
+            if not library.exists() and not _compile_into(cc, folder, library, name,
+                                                          source):
+                return function
     return ca.external(name, str(library))
+
+
+def _compile_into(cc: str, folder: Path, library: Path, name: str, source: bytes) -> bool:
+    """Compile ``source`` into ``library`` (temporary name, then renamed into place);
+    False if compiling fails."""
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=folder, prefix=".build-") as build:
+            c_file = Path(build, f"{name}.c")
+            c_file.write_bytes(source)
+            out = Path(build, f"{name}.so")
+            subprocess.run([cc, *COMPILE_FLAGS, "-o", str(out), str(c_file), "-lm"],
+                           check=True, capture_output=True, timeout=600)
+            os.replace(out, library)  # atomic: a reader sees no file or the whole one
+    except (OSError, subprocess.SubprocessError):
+        return False
+    return True
 
 
 def evaluate(function: ca.Function, args, stats: bool = False

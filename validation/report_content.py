@@ -132,36 +132,15 @@ def _quiet(text: str) -> None:
 def _engine_prerequisite() -> None:
     """The engine plant, its outer loop (tuned: the costliest step shared by the engine
     studies and the transients), the closed-loop engine and the coupled ECU model, built
-    in this process; then one short run of each integration the jobs use, so that their
-    compiled functions are built (on a cold cache: compiled) once, here, not in every
-    worker (a failure here is not reported: the jobs meet it again and report it)."""
-    import numpy as np
-
+    in this process. (Their compiled functions are built by the first job that runs
+    them: on a cold cache two workers compile the two models' at once, and a library
+    being compiled is waited for, not compiled twice: plants.compiled.)"""
     from . import engine_closed_loop as ecl
     from . import engine_transients as et
 
     ecl.engine_design()
-    model = et.coupled_engine_ecu()
-    cl = _closed_loop_engine()
-    warm_ups = [
-        # the sampled engine loop: its compiled sample, output and domain maps
-        lambda: ecl.simulate_sampled_engine(cl, [0.0, 0.001, 0.002],
-                                            cl.steady(cl.load_torque_for(1.0))),
-        # the engine's own fast path (the open-loop studies)
-        lambda: cl.engine.simulate([0.0, 1e-3], x0=ecl.engine_design()[0].nominal_state()),
-        # the coupled run of one chunk, from the ISA idle the acceleration starts at (the
-        # steady state is kept: the workers inherit it)
-        lambda: et.simulate_coupled(
-            model, model.steady(et.DAYS["isa"], model.idle()),
-            et.CHUNK_SAMPLES * model.sample_time, rtol=et.STUDY_RTOL,
-            atol=et.STUDY_ATOL, method=et.STUDY_METHOD),
-    ]
-    for warm_up in warm_ups:
-        try:
-            with np.errstate(all="ignore"):
-                warm_up()
-        except Exception:  # noqa: S112 - reported by the job that meets it
-            continue
+    et.coupled_engine_ecu()
+    _closed_loop_engine()
 
 
 #: what the prerequisites built, inherited by the workers forked after them
@@ -392,6 +371,23 @@ def _worker(lanes, jobs, counters, folder, progress, render) -> None:
             progress.step(step)
 
 
+def _order(indices: list[int], jobs: list[dict]) -> list[int]:
+    """The order the workers take ``indices`` in: each part's jobs the longest first, the
+    parts taken in turn (the two first jobs of the engine lane are a transient and an
+    engine study: on a cold cache two workers compile two models' functions at once, not
+    wait for one), the part with the longest job first."""
+    by_part: dict = {}
+    for n in sorted(indices, key=lambda n: (-jobs[n]["cost"], n)):
+        by_part.setdefault(jobs[n]["part"], []).append(n)
+    queues = list(by_part.values())  # in the order of their longest jobs
+    out = []
+    while any(queues):
+        for q in queues:
+            if q:
+                out.append(q.pop(0))
+    return out
+
+
 def _in_parallel(parts, quick: bool, jobs_n: int, progress, render) -> list[Section]:
     """The jobs on ``jobs_n`` forked workers. Jobs without a prerequisite start at once
     (on ``jobs_n - 1`` workers while this process computes the prerequisites of the
@@ -408,9 +404,9 @@ def _in_parallel(parts, quick: bool, jobs_n: int, progress, render) -> list[Sect
 
     ctx = mp.get_context("fork")
     jobs = _expand(parts, quick)
-    by_cost = sorted(range(len(jobs)), key=lambda n: (-jobs[n]["cost"], n))
-    lanes = {"free": [n for n in by_cost if not jobs[n]["needs"]],
-             "needs": [n for n in by_cost if jobs[n]["needs"]], "all": jobs}
+    lanes = {"free": _order([n for n, j in enumerate(jobs) if not j["needs"]], jobs),
+             "needs": _order([n for n, j in enumerate(jobs) if j["needs"]], jobs),
+             "all": jobs}
     counters = {"free": ctx.Value("i", 0), "needs": ctx.Value("i", 0)}
     shared = _Progress(progress, ctx.Value("i", getattr(progress, "done", 0)))
     folder = tempfile.mkdtemp(prefix="turboctl-report-")
