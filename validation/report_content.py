@@ -1,8 +1,11 @@
 """What ``turboctl report`` contains: an ordered list of parts, each computing sections.
 
 Each part is ``(key, title, fn)`` with ``fn(quick) -> list[Section]``; the command runs
-them in order with a progress bar and renders the result. A part that cannot run on the
-plants present is reported as a failed check naming the error, never skipped silently.
+them with a progress bar and renders the result. A part that cannot run on the plants
+present is reported as a failed check naming the error, never skipped silently. The
+shipped parts are :class:`SplitPart` objects: their work comes as jobs (a loop, an engine
+study, a transient manoeuvre), which :func:`build_sections` runs on two processes, the
+engine's outer-loop design computed once for all the jobs that need it.
 """
 
 from __future__ import annotations
@@ -388,7 +391,7 @@ def _order(indices: list[int], jobs: list[dict]) -> list[int]:
     return out
 
 
-def _in_parallel(parts, quick: bool, jobs_n: int, progress, render) -> list[Section]:
+def _in_parallel(parts, jobs: list[dict], jobs_n: int, progress, render) -> list[Section]:
     """The jobs on ``jobs_n`` forked workers. Jobs without a prerequisite start at once
     (on ``jobs_n - 1`` workers while this process computes the prerequisites of the
     others, on all of them when there are none); once the prerequisites are computed,
@@ -403,7 +406,6 @@ def _in_parallel(parts, quick: bool, jobs_n: int, progress, render) -> list[Sect
     from multiprocessing.connection import wait
 
     ctx = mp.get_context("fork")
-    jobs = _expand(parts, quick)
     lanes = {"free": _order([n for n, j in enumerate(jobs) if not j["needs"]], jobs),
              "needs": _order([n for n, j in enumerate(jobs) if j["needs"]], jobs),
              "all": jobs}
@@ -471,15 +473,14 @@ def build_sections(quick: bool = False, progress=None, data: dict | None = None,
     """
     # report_parts(data) stays callable with one argument (the tests replace it)
     parts = report_parts(data, artifacts) if artifacts else report_parts(data)
-    jobs = report_jobs()
+    jobs_n = report_jobs()
     note = getattr(progress, "note", None)
-    n = len(_expand(parts, quick))
-    procs = min(jobs, n)
+    jobs = _expand(parts, quick)
+    procs = min(jobs_n, len(jobs))
     if note:
-        note(f"computing {len(parts)} parts ({', '.join(p[1] for p in parts)}) as {n} "
-             f"jobs on {procs} process{'es' if procs > 1 else ''}")
-    if jobs > 1 and n > 1:
-        return _in_parallel(parts, quick, jobs, progress, render)
+        note(f"computing {len(parts)} parts ({', '.join(p[1] for p in parts)}) as "
+             f"{len(jobs)} jobs on {procs} process{'es' if procs > 1 else ''}")
+    if procs > 1:
+        return _in_parallel(parts, jobs, jobs_n, progress, render)
     local = _Progress(progress)
-    results = {k: _here(j, local, render) for k, j in enumerate(_expand(parts, quick))}
-    return _assemble(parts, _expand(parts, quick), results)
+    return _assemble(parts, jobs, {k: _here(j, local, render) for k, j in enumerate(jobs)})
