@@ -432,7 +432,9 @@ def _in_parallel(parts, jobs: list[dict], jobs_n: int, progress, render) -> list
                 PREREQUISITES[name]()
             except Exception:  # the jobs meet the same failure, each a failed check
                 pass
-        while left("needs") or left("free"):
+        # (at most one worker per job and process: workers that die before claiming a
+        # job are not replaced for ever; what they left runs here)
+        while (left("needs") or left("free")) and len(procs) < len(jobs) + jobs_n:
             alive = [p for p in procs if p.is_alive()]
             if len(alive) < jobs_n:
                 start(("needs", "free"))
