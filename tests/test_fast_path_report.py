@@ -207,3 +207,20 @@ def test_engine_jobs_are_engine_sections(monkeypatch):
         assert calls == reference and len(got) == len(expected)
         assert [t for _k, t, _f in jobs] == titles
         calls.clear()
+
+
+def test_a_job_whose_worker_dies_runs_here(monkeypatch):
+    monkeypatch.setenv("TURBOCTL_JOBS", "2")
+    parent = os.getpid()
+
+    def dies_elsewhere(quick):
+        if os.getpid() != parent:
+            os._exit(3)  # the worker crashes (as on a segfault) before its result is kept
+        return [Section("dies", "DIES", checks=[check_le("here", 1.0, 2.0)])]
+
+    monkeypatch.setattr(report_content, "report_parts", lambda data=None: [
+        ("ok", "ok part", _part("ok", 1.0)), ("dies", "dying part", dies_elsewhere),
+        ("ok2", "ok part 2", _part("ok2", 2.0))])
+    sections = report_content.build_sections(True)
+    assert [s.key for s in sections] == ["ok", "dies", "ok2"]
+    assert [c.value for s in sections for c in s.checks] == [1.0, 1.0, 2.0]
