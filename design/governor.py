@@ -498,7 +498,7 @@ def default_vane_schedules(design_corrected_speed: float) -> dict[str, VaneSched
     return {"igv": VaneSchedule("igv", tuple(pct), tuple(deg(a) for a in
                                                           (35, 35, 24, 15, 15))),
             "pts": VaneSchedule("pts", tuple(pct), tuple(deg(a) for a in
-                                                          (10, 10, 5, 0, 0)))}
+                                                          (20, 20, 8, 0, 0)))}
 
 
 def engine_outer_loop(fuel_fraction: float = 1.0, *, plant=None, spec: LoopSpec | None = None,

@@ -12,8 +12,8 @@ HP speed), designed from the model, shipped as data, and the FCU authority check
   is recalibrated, ``--check`` recomputes and compares (exit 1 when they differ).
 
 Method (docs/design.md, Limiters and protection). The operating line is trimmed at
-corrected HP speeds ``N_c = N_HP / sqrt(T_1 / 288.15 K)`` from 62 % to 115 % of the
-design value (idle is 62 %), ISA sea level, vanes on
+corrected HP speeds ``N_c = N_HP / sqrt(T_1 / 288.15 K)`` from 68 % to 115 % of the
+design value (idle is 70-73 % with the vanes scheduled), ISA sea level, vanes on
 :func:`design.governor.default_vane_schedules`, the PT speed held on a line from its
 idle value (at idle HP speed) to rated (at 100 %), fuel and load torque solved. At each
 point an acceleration is taken as quasi-steady with the rotors frozen (the classic first
@@ -73,8 +73,12 @@ SURGE_ALLOWANCE = 0.02
 #: material limit the studies check (validation.engine_transients.TransientLimits.tit),
 #: below the TIT limiter's 2200 K (the seed's, sec. 3.8)
 ACCEL_TIT_LIMIT = 1700.0
-#: corrected HP speed breakpoints, fractions of the design corrected HP speed
-SPEED_FRACTIONS = (0.62, 0.65, 0.70, 0.75, 0.80, 0.85, 0.90, 0.95, 1.00, 1.05, 1.10, 1.15)
+#: where the design operating line has the PT at its idle speed (below it the line holds
+#: the PT there): about the corrected HP speed of ground idle with the vanes scheduled
+IDLE_LINE_FRACTION = 0.70
+#: corrected HP speed breakpoints, fractions of the design corrected HP speed (below the
+#: first no steady state with a non-negative load: the opened PTS; the schedules clamp)
+SPEED_FRACTIONS = (0.68, 0.70, 0.725, 0.75, 0.80, 0.85, 0.90, 0.95, 1.00, 1.05, 1.10, 1.15)
 
 __all__ = ["EngineSchedules", "design_schedules", "load_schedules", "schedules_toml",
            "write_schedules", "check_schedules", "fcu_authority", "fcu_max_delivery",
@@ -101,7 +105,9 @@ def operating_line(engine=None, fractions: Sequence[float] = SPEED_FRACTIONS):
     _, design = _vane_angles(engine, 1.0)
     pt_rated = float(nominal.state("pt_speed"))
     pt_idle = float(engine.params.pt_speed_idle)
-    idle_frac = float(engine.params.hp_speed_idle) / design
+    # the PT at its idle speed up to the vane-scheduled idle's corrected HP speed (the
+    # opened PTS runs the gas generator faster at the ground-idle load: 72 % at ISA)
+    idle_frac = max(float(engine.params.hp_speed_idle) / design, IDLE_LINE_FRACTION)
     points, op = {}, nominal
     # continuation: down from the design point, then up from it
     for branch in (sorted([f for f in fractions if f <= 1.0], reverse=True),

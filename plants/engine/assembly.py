@@ -150,6 +150,12 @@ class EngineParameters(ParameterSet):
                                               display=DEG, positive=True, high=math.pi)
     lpc_stator_outlet_angle: float = parameter("rad", "LPC stator exit angle alpha_3",
                                                display=DEG, positive=True, high=math.pi)
+    lpc_stator1_gang_ratio: float = parameter("", "LPC first stator row's stagger change "
+                                              "per IGV angle change (ganged variable "
+                                              "stator)", low=0.0, high=2.0)
+    lpc_stator2_gang_ratio: float = parameter("", "LPC second stator row's stagger change "
+                                              "per IGV angle change (ganged variable "
+                                              "stator)", low=0.0, high=2.0)
     lpc_work_done_factor: float = parameter("", "LPC work-done factor lambda (eq 7)",
                                             positive=True, high=1.0)
     lpc_stage_efficiency: float = parameter("", "LPC stage efficiency eta_s (eq 7)",
@@ -535,17 +541,23 @@ def inlet_and_igv(p, igv_angle, ambient_pressure, ambient_temperature) -> dict:
     """Intake and IGV: the LPC inlet total state (station 1) and the flow angle.
 
     ``p_1 = sigma_in p_amb``, ``T_1 = T_amb``; the IGV swirl ``theta`` (from axial) sets
-    the flow angle from tangential ``alpha_1 = pi/2 - theta`` (seed sec. 5.1).
+    the flow angle from tangential ``alpha_1 = pi/2 - theta`` (seed sec. 5.1). The first
+    two LPC stator rows are on the IGV's unison ring (variable stators, as the IGV and
+    first two stator rows of the T700 turboshaft): each turns by its gang ratio times
+    ``theta - theta_nominal`` (``stator_stagger``; zero at the design IGV angle).
 
     Returns
     -------
     dict
-        ``p_1`` [Pa], ``T_1`` [K], ``alpha_1`` [rad], ``p_ambient`` (guarded) [Pa].
+        ``p_1`` [Pa], ``T_1`` [K], ``alpha_1`` [rad], ``p_ambient`` (guarded) [Pa],
+        ``stator_stagger`` (the two ganged rows' stagger changes) [rad].
     """
     pamb_ = guarded_pressure(ambient_pressure)
     return {"p_1": p.intake_pressure_recovery * pamb_,
             "T_1": guarded_temperature(ambient_temperature),
-            "alpha_1": ca.pi / 2 - igv_angle, "p_ambient": pamb_}
+            "alpha_1": ca.pi / 2 - igv_angle, "p_ambient": pamb_,
+            "stator_stagger": (p.lpc_stator1_gang_ratio * (igv_angle - p.igv_angle_nominal),
+                               p.lpc_stator2_gang_ratio * (igv_angle - p.igv_angle_nominal))}
 
 
 def low_pressure_compressor(b: ModelBuilder, gas: GasProperties, inlet: dict, lp_speed,
@@ -573,7 +585,8 @@ def low_pressure_compressor(b: ModelBuilder, gas: GasProperties, inlet: dict, lp
             stator_inlet_angle=p.lpc_stator_inlet_angle,
             stator_outlet_angle=p.lpc_stator_outlet_angle,
             work_done_factor=p.lpc_work_done_factor, stage_efficiency=p.lpc_stage_efficiency,
-            friction_group=p.lpc_friction_group, gas=gas.air)
+            friction_group=p.lpc_friction_group, gas=gas.air,
+            stator_stagger=inlet["stator_stagger"])
 
     lpc = at_flow(lpc_flow)
     zero_incidence_flow = intake_air_flow(

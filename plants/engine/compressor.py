@@ -27,7 +27,8 @@ def stage_inlet_area(first_area, contraction, stage_index):
 def axial_compressor(mdot, omega, p_in, T_in, inlet_angle, *, stages, mean_radius,
                      first_area, contraction, rotor_inlet_angle, rotor_outlet_angle,
                      stator_inlet_angle, stator_outlet_angle, work_done_factor,
-                     stage_efficiency, friction_group, cp=None, gamma=None, gas=None):
+                     stage_efficiency, friction_group, cp=None, gamma=None, gas=None,
+                     stator_stagger=()):
     """An ``N``-stage axial compressor by stage stacking (seed eqs 1-9 and 10, 12-13).
 
     Notes
@@ -41,10 +42,18 @@ def axial_compressor(mdot, omega, p_in, T_in, inlet_angle, *, stages, mean_radiu
     (:func:`~plants.engine.thermo.isentropic_efficiency`); the exit temperature is eq 9,
     ``h(T_x) = h(T_o1) + W``, stage by stage.
 
+    Variable stators: ``stator_stagger[k]`` [rad] turns the stator row behind rotor ``k``
+    as a rigid vane (+ = closed, more swirl), so both its metal angles from tangential
+    fall by it: the exit angle seen by rotor ``k + 1`` is ``alpha_3 - delta_k`` and the
+    stator's inlet metal angle ``alpha_2 - delta_k`` (its incidence loss). Rows beyond
+    the sequence are fixed.
+
     Parameters
     ----------
     stages : int
         Number of stages (a Python int: it sets the graph).
+    stator_stagger : sequence of float or SX, optional
+        Stagger changes of the first stator rows [rad] (default: all fixed).
     Other parameters
         As :func:`plants.engine.compressor_stage.axial_stage`.
 
@@ -62,12 +71,14 @@ def axial_compressor(mdot, omega, p_in, T_in, inlet_angle, *, stages, mean_radiu
     first = None
     incidences = []
     alpha = inlet_angle
+    stagger = list(stator_stagger)
     for k in range(int(stages)):
+        turn = stagger[k] if k < len(stagger) else 0.0
         st = axial_stage(mdot, omega, p, T, alpha, mean_radius=mean_radius,
                          area=stage_inlet_area(first_area, contraction, k),
                          rotor_inlet_angle=rotor_inlet_angle,
                          rotor_outlet_angle=rotor_outlet_angle,
-                         stator_inlet_angle=stator_inlet_angle,
+                         stator_inlet_angle=stator_inlet_angle - turn,
                          work_done_factor=work_done_factor,
                          stage_efficiency=stage_efficiency, friction_group=friction_group,
                          gas=gas)
@@ -76,7 +87,7 @@ def axial_compressor(mdot, omega, p_in, T_in, inlet_angle, *, stages, mean_radiu
         p, T = st["p_out"], st["T_out"]
         work = work + st["work"]
         torque = torque + st["torque"]
-        alpha = stator_outlet_angle
+        alpha = stator_outlet_angle - turn
     pr = p / p_in
     return {"p_out": p, "T_out": T, "pressure_ratio": pr, "work": work, "torque": torque,
             "efficiency": isentropic_efficiency(gas, T_in, pr, work),
