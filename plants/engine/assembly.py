@@ -65,6 +65,7 @@ from .thermo import (
     isentropic_efficiency,
     mixture_sensible_enthalpy,
     smooth_floor,
+    softplus_floor,
     stagnation_density,
 )
 from .turbine import stator_area_factor, turbine
@@ -533,8 +534,12 @@ def guarded_pressure(v):
 
 
 def guarded_temperature(v):
-    """``v`` [K] floored smoothly at 100 K (width 1 K), as :func:`guarded_pressure`."""
-    return smooth_floor(v, 100.0, 1.0)
+    """``v`` [K] floored smoothly at 100 K (width 1 K) by
+    :func:`~plants.engine.thermo.softplus_floor`: exact to machine precision above
+    140 K, so the guard adds no energy to a steady state (the ``smooth_floor`` form's
+    ``eps^2 / (4 (T - 100 K))``, 1e-3 K at 340 K, left the first law at ground idle
+    2e-5 of the fuel heat off)."""
+    return softplus_floor(v, 100.0, 1.0)
 
 
 def inlet_and_igv(p, igv_angle, ambient_pressure, ambient_temperature) -> dict:

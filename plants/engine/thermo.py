@@ -25,6 +25,7 @@ __all__ = [
     "gas_constant",
     "stagnation_density",
     "smooth_floor",
+    "softplus_floor",
     "smooth_ceiling",
     "pressure_ratio_from_isentropic_work",
     "isentropic_work_from_pressure_ratio",
@@ -78,6 +79,23 @@ def smooth_floor(x, floor, eps):
     transient leaves the modelled range; exact (to ``eps``) inside the range.
     """
     return floor + smooth_positive(x - floor, eps)
+
+
+def softplus_floor(x, floor, eps):
+    """A smooth ``max(x, floor)`` that is exact far from the floor:
+    ``floor + eps ln(1 + exp((x - floor) / eps))``.
+
+    Notes
+    -----
+    Evaluated as ``floor + eps [max(z, 0) + ln(1 + exp(-|z|))]``, ``z = (x - floor) /
+    eps`` (no overflow). Unlike :func:`smooth_floor`, whose error above the floor decays
+    only as ``eps^2 / (4 (x - floor))``, the error here is ``eps exp(-z)``: below 1e-15
+    of ``x`` once ``x - floor > 40 eps``. Used where a guard must not move an operating
+    state (a temperature guard's 1e-3 K at 300 K is an energy leak of 1e-5 of the fuel
+    heat at ground idle).
+    """
+    z = (x - floor) / eps
+    return floor + eps * (ca.fmax(z, 0.0) + ca.log1p(ca.exp(-ca.fabs(z))))
 
 
 def smooth_ceiling(x, ceiling, eps):
