@@ -491,8 +491,11 @@ class VaneSchedule:
 def default_vane_schedules(design_corrected_speed: float) -> dict[str, VaneSchedule]:
     """Assumed schedules (no public data for this engine): IGV from 35 deg (closed,
     high swirl) at 70 % to the 15 deg design setting at 95 % corrected speed and above;
-    PTS from +10 deg at 70 % to 0 deg (design) at 95 % and above (shifts work to the gas
-    generator at part speed). ``design_corrected_speed`` [rad/s] is 100 %."""
+    PTS from +20 deg (opened, the EHSA's stop) at 70 % through +8 deg at 85 % to 0 deg
+    (design) at 95 % and above: it shifts work to the gas generator at part speed, which
+    then runs faster on a line with more surge margin for both compressors (ISA idle at
+    72 % corrected instead of 68 % with +10 deg; docs/plants/engine.md, Low-speed
+    matching). ``design_corrected_speed`` [rad/s] is 100 %."""
     pct = np.array([0.5, 0.7, 0.85, 0.95, 1.1]) * design_corrected_speed
     deg = math.radians
     return {"igv": VaneSchedule("igv", tuple(pct), tuple(deg(a) for a in

@@ -96,6 +96,8 @@ STEP_TIME = 1.0
 #: CVODES tolerances of the studies' runs: against 1e-6 / 1e-8 the PT speed of a 3-s
 #: load acceptance differs by 0.002 rpm, for a third less time
 STUDY_RTOL, STUDY_ATOL = 1e-5, 1e-7
+#: relaxation of the steady state's vane-schedule iteration (engine_steady)
+VANE_RELAXATION = 0.7
 #: integration of the studies' runs: the compiled RODAS3 fast path (agreement with CVODES
 #: at STUDY_RTOL tested in tests/test_engine_transients_fast.py)
 STUDY_METHOD = RODAS3_METHOD
@@ -362,7 +364,7 @@ class CoupledEngineEcu:
         e = self.engine
         ang = {k: float(e.nominal_inputs()[e.input_index(f"{k}_angle")]) for k in LOOPS[1:]}
         op = None
-        for _ in range(20):
+        for _ in range(40):
             fix = {"pt_speed": throttle.pt_speed_reference, "load_torque": 0.0,
                    "load_demand": throttle.load_demand, **day.inputs(),
                    "igv_angle": ang["igv"], "pts_angle": ang["pts"]}
@@ -370,7 +372,9 @@ class CoupledEngineEcu:
             corr = float(corrected_speed(op.output("hp_speed"), op.output("T1")))
             new = {k: self.schedules[k](corr, warn=False)[0] for k in ang}
             change = max(abs(new[k] - ang[k]) for k in ang)
-            ang = new
+            # relaxed: opening the PTS speeds the gas generator up, which closes it again
+            # (the plain iteration alternates, factor -0.3 to -0.45 a step)
+            ang = {k: ang[k] + VANE_RELAXATION * (new[k] - ang[k]) for k in ang}
             if change < 1e-10:
                 break
         else:
