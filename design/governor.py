@@ -260,7 +260,7 @@ SENSOR_COMPENSATION = {"tit": 0.05}
 PT_SPEED_LIMITER_BAND = 0.02
 #: the PT top-speed limiter's limit, fraction of rated PT speed (the engine's overspeed
 #: flag is at 110 %: ``pt_speed_limit``)
-PT_SPEED_LIMITER_FRACTION = 1.03
+PT_SPEED_LIMITER_FRACTION = 1.02
 #: the TIT limiter's limit [K]: 50 K under the 1700 K transient (material) TIT limit
 #: (design.protection.ACCEL_TIT_LIMIT), the room the sensor lag's overshoot needs (a fuel
 #: step passes a lowered limit by 11-30 K before the compensated thermocouple sees it);

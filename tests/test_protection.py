@@ -41,8 +41,9 @@ def shipped():
 def test_shipped_schedules_load_in_si_and_bracket_the_steady_line(shipped):
     n = np.asarray(shipped.accel_speed)
     assert np.all(np.diff(n) > 0)
-    # 62 % (idle) to 115 % of the design corrected HP speed, 44,500 rpm
-    assert n[0] / RPM == pytest.approx(0.62 * 44500, rel=2e-3)
+    # 68 % (below idle, 70-73 % with the vanes scheduled) to 115 % of the design
+    # corrected HP speed, 44,500 rpm
+    assert n[0] / RPM == pytest.approx(0.68 * 44500, rel=2e-3)
     assert n[-1] / RPM == pytest.approx(1.15 * 44500, rel=2e-3)
     acc, dec = np.asarray(shipped.accel_ratio), np.asarray(shipped.decel_ratio)
     steady = np.asarray(shipped.design["acceleration"]["steady_hpc_surge_margin"])
@@ -87,7 +88,7 @@ def _write(tmp_path, text, name="s.toml"):
      r"\[deceleration\] corrected_hp_speed must increase \(breakpoint 2\)"),
     (lambda t: _edit(t, "deceleration", "fuel_ratio", lambda v: ["0.5"] + v[1:]),
      r"deceleration schedule is not below the acceleration schedule at corrected HP "
-     r"speed 27590 rpm"),
+     r"speed 30260 rpm"),
     (lambda t: _edit(t, "acceleration", "fuel_ratio", lambda v: v[1:]),
      r"\[acceleration\] needs >= 2 breakpoints and one fuel_ratio each \(12 speeds, 11"),
     (lambda t: t.replace('kind = "engine_schedules"', 'kind = "parameters"'), r"kind"),
