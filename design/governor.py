@@ -259,7 +259,8 @@ SENSOR_COMPENSATION = {"tit": 0.05}
 #: the deceleration schedule stops it above flameout)
 PT_SPEED_LIMITER_BAND = 0.02
 #: the PT top-speed limiter's limit, fraction of rated PT speed (the engine's overspeed
-#: flag is at 110 %: ``pt_speed_limit``)
+#: flag is at 110 %: ``pt_speed_limit``); 102 %: on a load dump it cuts the fuel about
+#: 30 ms sooner than at 103 % (the cold-day dump: PT peak 109.3 % instead of 110.0 %)
 PT_SPEED_LIMITER_FRACTION = 1.02
 #: the TIT limiter's limit [K]: 50 K under the 1700 K transient (material) TIT limit
 #: (design.protection.ACCEL_TIT_LIMIT), the room the sensor lag's overshoot needs (a fuel
