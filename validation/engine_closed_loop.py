@@ -188,17 +188,17 @@ class ClosedLoopEngine:
     def idle_inputs(self) -> dict:
         """The closed loop's inputs at ground idle with the vehicle load: the PT speed
         reference at the engine's ``pt_speed_idle``, ``load_torque`` 0 and the drivetrain
-        demand ``load_demand`` that absorbs the ground-idle load (the operating line's
-        point at idle HP speed, vanes on their schedules:
-        :func:`design.protection.operating_line`)."""
-        from design.protection import operating_line
+        demand ``load_demand`` that absorbs the ground-idle load
+        (:func:`linearize.ground_idle`, docs/plants/engine.md) at the idle PT speed, as
+        the coupled transients' idle (``validation.engine_transients``); with the vanes
+        on their schedules the gas generator then settles above its ground-idle speed
+        (the opened PTS: 72 % corrected at ISA)."""
+        from linearize import ground_idle
         eng = self.engine
-        y = eng.output(eng.nominal_state())
-        frac = float(eng.params.hp_speed_idle) / float(y[eng.output_index("hp_speed")])
-        (_, op), = operating_line(eng, (frac,))
-        return {"pt_speed_reference": float(op.state("pt_speed")), "load_torque": 0.0,
-                "load_demand": float(op.input("load_torque"))
-                / self.drivetrain_torque(float(op.state("pt_speed")))}
+        gi = ground_idle(eng)
+        pt = float(eng.params.pt_speed_idle)
+        return {"pt_speed_reference": pt, "load_torque": 0.0,
+                "load_demand": float(gi.input("load_torque")) / self.drivetrain_torque(pt)}
 
     def drivetrain_torque(self, pt_speed: float) -> float:
         """Torque the vehicle drivetrain absorbs at full demand (``load_demand`` 1) at PT
