@@ -259,8 +259,9 @@ SENSOR_COMPENSATION = {"tit": 0.05}
 #: the deceleration schedule stops it above flameout)
 PT_SPEED_LIMITER_BAND = 0.02
 #: the PT top-speed limiter's limit, fraction of rated PT speed (the engine's overspeed
-#: flag is at 110 %: ``pt_speed_limit``)
-PT_SPEED_LIMITER_FRACTION = 1.03
+#: flag is at 110 %: ``pt_speed_limit``); 102 %: on a load dump it cuts the fuel about
+#: 30 ms sooner than at 103 % (the cold-day dump: PT peak 109.3 % instead of 110.0 %)
+PT_SPEED_LIMITER_FRACTION = 1.02
 #: the TIT limiter's limit [K]: 50 K under the 1700 K transient (material) TIT limit
 #: (design.protection.ACCEL_TIT_LIMIT), the room the sensor lag's overshoot needs (a fuel
 #: step passes a lowered limit by 11-30 K before the compensated thermocouple sees it);
@@ -491,14 +492,17 @@ class VaneSchedule:
 def default_vane_schedules(design_corrected_speed: float) -> dict[str, VaneSchedule]:
     """Assumed schedules (no public data for this engine): IGV from 35 deg (closed,
     high swirl) at 70 % to the 15 deg design setting at 95 % corrected speed and above;
-    PTS from +10 deg at 70 % to 0 deg (design) at 95 % and above (shifts work to the gas
-    generator at part speed). ``design_corrected_speed`` [rad/s] is 100 %."""
+    PTS from +20 deg (opened, the EHSA's stop) at 70 % through +8 deg at 85 % to 0 deg
+    (design) at 95 % and above: it shifts work to the gas generator at part speed, which
+    then runs faster on a line with more surge margin for both compressors (ISA idle at
+    72 % corrected instead of 68 % with +10 deg; docs/plants/engine.md, Low-speed
+    matching). ``design_corrected_speed`` [rad/s] is 100 %."""
     pct = np.array([0.5, 0.7, 0.85, 0.95, 1.1]) * design_corrected_speed
     deg = math.radians
     return {"igv": VaneSchedule("igv", tuple(pct), tuple(deg(a) for a in
                                                           (35, 35, 24, 15, 15))),
             "pts": VaneSchedule("pts", tuple(pct), tuple(deg(a) for a in
-                                                          (10, 10, 5, 0, 0)))}
+                                                          (20, 20, 8, 0, 0)))}
 
 
 def engine_outer_loop(fuel_fraction: float = 1.0, *, plant=None, spec: LoopSpec | None = None,
