@@ -23,7 +23,7 @@ import casadi as ca
 
 from ..elements.smooth import smooth_abs
 from ..errors import ParameterError
-from ..model import ModelBuilder, Plant
+from ..model import ModelBuilder, Plant, clip_number
 from ..output_table import declare_outputs
 from ..parameters import ParameterSet, parameter
 from ..vanes import intake_air_flow
@@ -347,7 +347,7 @@ def load_and_ambient_inputs(b: ModelBuilder, n):
     # ambient ranges are the engine's flight envelope
     load = b.input("load_torque", "N*m", "load torque on the output shaft",
                    nominal=n.load_torque_nominal, scale=1000.0, low=0.0,
-                   high=5.0 * max(n.load_torque_nominal, 1000.0))
+                   high=5.0 * clip_number(n.load_torque_nominal, 1000.0))
     p_amb = b.input("ambient_pressure", "Pa", "ambient pressure",
                     nominal=n.ambient_pressure_nominal, scale=1e5, display="kPa",
                     low=5e4, high=1.1e5)
