@@ -69,11 +69,6 @@ _CACHE_SIZE = 16
 #: second of gcc) would cost more than it saves (the test plants, small blocks)
 COMPILE_MIN_OPERATIONS = 200
 _NOTE = {"shown": False}
-#: plants with more states keep CVODES on the interpreted graph (their outputs are still
-#: compiled): measured on the 48-state turboshaft, CVODES steps on the compiled right-hand
-#: side cost 1.4x those on the graph (the Jacobian reaches CVODES through the compiled
-#: function's dense derivative blocks, not the graph's own sparsity)
-COMPILE_MAX_STATES = 32
 
 
 # --------------------------------------------------------------------------- inputs
@@ -251,8 +246,9 @@ def _odes(plant):
 def _fast(plant, stable: bool = False) -> dict | None:
     """The compiled fast path of :func:`simulate` (built once per plant; the libraries are
     cached on disk by :mod:`plants.compiled`): ``rhs(z, u, p, dt) = dt dz/dt`` with its
-    Jacobian, handed to CVODES (None above :data:`COMPILE_MAX_STATES` states), and the
-    outputs ``h``. None where the plant runs
+    Jacobian in the states only (CVODES asks no other; the full one, with ``d/dp`` of
+    every parameter, cost 6-40x more and made the 57-state turboshaft slower compiled
+    than interpreted), handed to CVODES, and the outputs ``h``. None where the plant runs
     interpreted: no C compiler (a one-line note, once per process), ``TURBOCTL_COMPILE=0``,
     a graph too small to gain (:data:`COMPILE_MIN_OPERATIONS`), or a plant whose graph
     is not known to recur: compiled are the registered plants (``plants.load``; their
@@ -284,11 +280,9 @@ def _fast(plant, stable: bool = False) -> dict | None:
     fast_h = compiled_graph(plant.h_function)
     if fast_h is plant.h_function:  # compiling failed: interpreted, as without a compiler
         return None
-    fast_rhs = None
-    if plant.nstates <= COMPILE_MAX_STATES:
-        fast_rhs = compiled_with_jacobian(rhs)
-        if fast_rhs is rhs:
-            return None
+    fast_rhs = compiled_with_jacobian(rhs, first_input_only=True)
+    if fast_rhs is rhs:
+        return None
     cache["fast"] = {"rhs": fast_rhs, "h": fast_h}
     return cache["fast"]
 
