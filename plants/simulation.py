@@ -22,11 +22,13 @@ the interval that fails. Nothing is re-integrated from ``t[0]`` per interval.
 
 Physical domain. Each plant declares bounds on states and outputs (``plant.domain``:
 absolute pressures and temperatures, spools that do not turn backwards). They are checked
-at every output sample; when a trajectory leaves the domain, the crossing is located by
-bisection inside the interval and the integration stops there with a
-:class:`~plants.errors.SimulationError` naming the time, the signal and the bound (its
-attributes ``time``, ``signal``, ``bound`` carry them). Nothing non-physical or
-non-finite is ever returned.
+at every output sample (bounded outputs on a grid much denser than the integrator's
+steps: every sample where they come near a bound, see ``_Run._check``); when a trajectory
+leaves the domain, the crossing is located by bisection inside the interval and the
+integration stops there with a :class:`~plants.errors.SimulationError` naming the time,
+the signal and the bound (its attributes ``time``, ``signal``, ``bound`` carry them).
+Nothing non-physical or non-finite is ever returned (the outputs, evaluated when first
+read, are checked then: :class:`SimulationResponse`).
 
 Work. ``max_steps`` is the CVODES step budget of the run, checked after every call; one
 output interval may take ``max_steps / 20`` steps (the fast path: at most
@@ -65,6 +67,10 @@ _INTERVAL_FRACTION = 20
 #: bisection halvings that locate a domain crossing inside an interval (to 1e-9 of it)
 _LOCATE_HALVINGS = 30
 _CACHE_SIZE = 16
+#: the domain check of a dense grid (see ``_Run._check``): bounded outputs first at this
+#: many samples per CVODES step, at least :data:`DOMAIN_MIN_CHECKS` samples
+DOMAIN_CHECKS_PER_STEP = 4
+DOMAIN_MIN_CHECKS = 500
 #: graphs of fewer operations than this run interpreted: compiling them (a fraction of a
 #: second of gcc) would cost more than it saves (the test plants, small blocks)
 COMPILE_MIN_OPERATIONS = 200
@@ -411,8 +417,12 @@ class _Domain:
                 self.rows.append((False, len(outs)))
                 outs.append(plant.output_index(b.name))
         self.out_rows = outs
-        self._fn = (ca.Function("domain_outputs", [plant.x, plant.u, plant.p],
+        self._fn = (ca.Function(f"{plant.name}_domain", [plant.x, plant.u, plant.p],
                                 [plant.h[outs]]) if outs else None)
+        if self._fn is not None and _fast(plant) is not None:
+            # checked at every sample: compiled where the plant's graphs are (the
+            # engine's 17 bounded pressures and temperatures, ~5,000 operations)
+            self._fn = compiled_graph(self._fn)
         self._maps = {}
 
     def values(self, x: np.ndarray, u: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -421,18 +431,19 @@ class _Domain:
         v = np.empty((len(self.bounds), m))
         y = None
         if self._fn is not None:
-            if m not in self._maps:
-                self._maps[m] = self._fn.map("domain_map", "serial", m, [2], [])
-            y = evaluate(self._maps[m], [x, u, p])[0][0].reshape(len(self.out_rows), m)
+            # maps of few sizes (16 per octave, however the checks select samples),
+            # the last sample repeated to fill
+            size = m if m <= 16 else -(-m // (1 << (m.bit_length() - 4))) << (m.bit_length() - 4)
+            if size not in self._maps:
+                self._maps[size] = self._fn.map("domain_map", "serial", size, [2], [])
+            xs, us = x, u
+            if size > m:
+                fill = np.repeat(np.arange(m), np.r_[np.ones(m - 1, int), size - m + 1])
+                xs, us = x[:, fill], u[:, fill]
+            y = evaluate(self._maps[size], [xs, us, p])[0][0][:, :m].reshape(
+                len(self.out_rows), m)
         for r, (is_state, i) in enumerate(self.rows):
             v[r] = x[i] if is_state else y[i]
-        return v
-
-    def values_from(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Bounded quantities from states ``x`` and all outputs ``y`` (same columns)."""
-        v = np.empty((len(self.bounds), x.shape[1]))
-        for r, (is_state, i) in enumerate(self.rows):
-            v[r] = x[i] if is_state else y[self.out_rows[i]]
         return v
 
     def first_violation(self, v: np.ndarray):
@@ -533,22 +544,53 @@ def simulate(plant, t, inputs=None, x0=None, *, rtol=1e-6, atol=1e-8, max_steps=
     for a, b in zip(cuts[:-1], cuts[1:]):
         if a in splits and b == a + 1:
             run.split_interval(a, splits[a])
-        elif not run.whole(a, b, check=b < n - 1):
+        elif not run.whole(a, b):
             run.careful(a, b, edges)
 
     x = run.z * scale[:, None]
-    y = evaluate(_output_map(plant, n), [x, u_samples, p])[0][0]
-    run.check_outputs(y)  # the last fast segment's domain, from the outputs at hand
-    if not np.all(np.isfinite(y)):
-        k = int(np.flatnonzero(~np.all(np.isfinite(y), axis=0))[0])
-        bad = plant.output_names[int(np.flatnonzero(~np.isfinite(y[:, k]))[0])]
-        raise SimulationError(f"plant {plant.name!r}: output {bad!r} is not finite at "
-                              f"t = {t[k]:.6g} s")
-    return control.TimeResponseData(
-        t, y, x, u_samples,
-        output_labels=plant.output_names, state_labels=plant.state_names,
-        input_labels=plant.input_names, sysname=plant.name, title=f"{plant.name} simulation",
-    )
+    return SimulationResponse(plant, t, x, u_samples, p)
+
+
+class SimulationResponse(control.TimeResponseData):
+    """The ``control.TimeResponseData`` of :func:`simulate`, its outputs evaluated when
+    first read (``outputs``, ``y``, ``to_pandas()``, a plot, a pickle): all of them at
+    every sample in one call of the compiled output map, then kept. The engine's 70
+    outputs cost ~30 us a sample (the surge margins' Newton steps), 25 times its
+    integration on 6,001 points, so a caller that reads states only, or reads nothing of
+    a run that only had to stay in the domain, does not pay for them. The states and the
+    domain are checked by :func:`simulate` itself; an output that is not finite raises
+    :class:`SimulationError` when the outputs are evaluated, with its name and time."""
+
+    def __init__(self, plant, t, x, u, p):
+        self._pending = None
+        # outputs' shape only: the array is replaced by the evaluated one when first read
+        super().__init__(t, np.empty((plant.noutputs, t.size)), x, u,
+                         output_labels=plant.output_names, state_labels=plant.state_names,
+                         input_labels=plant.input_names, sysname=plant.name,
+                         title=f"{plant.name} simulation")
+        self._pending = (plant, x, u, p)
+
+    @property
+    def y(self):
+        if self._pending is not None:
+            plant, x, u, p = self._pending
+            y = evaluate(_output_map(plant, x.shape[1]), [x, u, p])[0][0]
+            if not np.all(np.isfinite(y)):
+                k = int(np.flatnonzero(~np.all(np.isfinite(y), axis=0))[0])
+                bad = plant.output_names[int(np.flatnonzero(~np.isfinite(y[:, k]))[0])]
+                raise SimulationError(f"plant {plant.name!r}: output {bad!r} is not finite "
+                                      f"at t = {self.t[k]:.6g} s")
+            self._y, self._pending = y, None
+        return self._y
+
+    @y.setter
+    def y(self, value):
+        self._y = value
+
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state["_y"], state["_pending"] = self.y, None  # by value: no plant, no library
+        return state
 
 
 class _Run:
@@ -562,7 +604,6 @@ class _Run:
         self.dom, self.p, self.scale = dom, p, scale
         self.z = np.empty((plant.nstates, t.size))
         self.used = 0
-        self.unchecked = None
         self.interval_steps = max(500, max_steps // _INTERVAL_FRACTION)
 
     # ---------------------------------------------------------------- pieces
@@ -614,12 +655,10 @@ class _Run:
         zs = zs.reshape(self.plant.nstates, length)
         return (zs if np.all(np.isfinite(zs)) else None), steps
 
-    def whole(self, a: int, b: int, check: bool = True) -> bool:
+    def whole(self, a: int, b: int) -> bool:
         """The fast path: grid points ``a .. b`` in one call, CVODES free to step across
         the inputs' edges, at most ``max(500, 4 max_steps / intervals)`` steps per
-        interval. False if it fails (then :meth:`careful` takes over). Without ``check``
-        the caller checks the domain (:meth:`check_outputs`, from the outputs it needs
-        anyway)."""
+        interval. False if it fails (then :meth:`careful` takes over)."""
         length = b - a
         cap = int(min(self.interval_steps, max(500, 4 * self.max_steps // length)))
         zs, steps = self._call(a, length, cap)
@@ -627,26 +666,9 @@ class _Run:
             self.used += steps
             return False
         self.z[:, a + 1:b + 1] = zs
-        if check:
-            self._check(a, length)
-        else:
-            self.unchecked = (a, b)
+        self._check(a, length, steps)
         self._spend(steps, b, length)
         return True
-
-    def check_outputs(self, y: np.ndarray):
-        """The domain check deferred by ``whole(check=False)``, on the outputs ``y``."""
-        if self.unchecked is None or not self.dom.bounds:
-            return
-        a, b = self.unchecked
-        cols = slice(a + 1, b + 1)
-        v = self.dom.values_from(self.z[:, cols] * self.scale[:, None], y[:, cols])
-        hit = self.dom.first_violation(v)
-        if hit is not None:
-            c, row = hit
-            j = a + c
-            self._locate(self.z[:, j], self.u_mid[:, j], self.t[j], self.t[j + 1], row,
-                         v[row, c])
 
     def careful(self, a: int, b: int, edges: set[int]):
         """Grid points ``a .. b`` in chunks from ``z[:, a]``, restarted at every input
@@ -728,20 +750,58 @@ class _Run:
         self._check(k, 1)
         self._spend(0, k + 1, 1)
 
-    def _check(self, k: int, length: int):
-        """Domain at the samples ``k + 1 .. k + length``; on a violation, locate it."""
+    def _check(self, k: int, length: int, steps: int = 0):
+        """Domain at the samples ``k + 1 .. k + length``; on a violation, locate it.
+
+        After a call of ``steps`` CVODES steps over many more samples (a dense grid), the
+        bounds on outputs (the engine's pressures and temperatures: ~4 us a sample, more
+        than the integration) are evaluated first at :data:`DOMAIN_CHECKS_PER_STEP`
+        samples per step (at least :data:`DOMAIN_MIN_CHECKS`), then at every sample of
+        each stretch where a bounded quantity comes closer to its bound than twice its
+        change across the stretch: a crossing anywhere inside is found at its first
+        sample, as by the check of every sample, unless the quantity leaves the domain
+        and comes back within one stretch, i.e. faster than the integrator's own steps
+        resolve it."""
         if not self.dom.bounds:
             return
-        cols = slice(k + 1, k + length + 1)
-        x = self.z[:, cols] * self.scale[:, None]
-        v = self.dom.values(x, self.u_samples[:, cols], self.p)
+        cols = np.arange(k + 1, k + length + 1)
+        stride = length // max(DOMAIN_CHECKS_PER_STEP * steps, DOMAIN_MIN_CHECKS) \
+            if steps else 1
+        if stride > 1 and self.dom.out_rows:
+            cols, v = self._near_bounds(k, length, stride)
+        else:
+            v = self.dom.values(self.z[:, cols] * self.scale[:, None],
+                                self.u_samples[:, cols], self.p)
         hit = self.dom.first_violation(v)
         if hit is None:
             return
         c, row = hit
-        j = k + c  # the interval [t_j, t_j+1] in which the bound is crossed
+        j = int(cols[c]) - 1  # the interval [t_j, t_j+1] in which the bound is crossed
         self._locate(self.z[:, j], self.u_mid[:, j], self.t[j], self.t[j + 1], row,
                      v[row, c])
+
+    def _near_bounds(self, k: int, length: int, stride: int) -> np.ndarray:
+        """The samples of ``k + 1 .. k + length`` to check (see :meth:`_check`), the
+        coarse ones and every sample of the stretches that come near a bound, in order,
+        and the bounded quantities there."""
+        dom = self.dom
+        coarse = np.unique(np.r_[k, np.arange(k + stride, k + length, stride), k + length])
+        v = dom.values(self.z[:, coarse] * self.scale[:, None], self.u_samples[:, coarse],
+                       self.p)
+        with np.errstate(invalid="ignore"):
+            margin = np.minimum(v - dom.low[:, None], dom.high[:, None] - v)
+            change = np.abs(np.diff(v, axis=1))
+            near = np.minimum(margin[:, :-1], margin[:, 1:]) <= 2.0 * change
+        near = np.any(near | ~np.isfinite(change), axis=0)  # per stretch
+        dense = np.concatenate([np.arange(coarse[i] + 1, coarse[i + 1])
+                                for i in np.flatnonzero(near)] + [np.zeros(0, int)])
+        if dense.size == 0:
+            return coarse[1:], v[:, 1:]
+        vd = dom.values(self.z[:, dense] * self.scale[:, None], self.u_samples[:, dense],
+                        self.p)
+        cols = np.concatenate([coarse[1:], dense])
+        order = np.argsort(cols, kind="stable")
+        return cols[order], np.hstack([v[:, 1:], vd])[:, order]
 
     def _locate(self, z0, u, ta: float, tb: float, row: int, value_after: float):
         """Bisect ``[ta, tb]`` for the first time the bound ``row`` fails, from ``z0`` at
