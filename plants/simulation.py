@@ -754,8 +754,9 @@ class _Run:
         """Domain at the samples ``k + 1 .. k + length``; on a violation, locate it.
 
         After a call of ``steps`` CVODES steps over many more samples (a dense grid), the
-        bounds on outputs (the engine's pressures and temperatures: ~4 us a sample, more
-        than the integration) are evaluated first at :data:`DOMAIN_CHECKS_PER_STEP`
+        bounded outputs (the engine's pressures and temperatures: ~4 us a sample, more
+        than the integration; bounded states are read at every sample) are evaluated
+        first at :data:`DOMAIN_CHECKS_PER_STEP`
         samples per step (at least :data:`DOMAIN_MIN_CHECKS`), then at every sample of
         each stretch where a bounded quantity comes closer to its bound than twice its
         change across the stretch: a crossing anywhere inside is found at its first
@@ -793,6 +794,15 @@ class _Run:
             change = np.abs(np.diff(v, axis=1))
             near = np.minimum(margin[:, :-1], margin[:, 1:]) <= 2.0 * change
         near = np.any(near | ~np.isfinite(change), axis=0)  # per stretch
+        # bounded states (free to read) at every sample: a stretch with one out is dense
+        rows = [(r, i) for r, (is_state, i) in enumerate(dom.rows) if is_state]
+        if rows:
+            xs = self.z[[i for _r, i in rows], k + 1:k + length + 1] \
+                * self.scale[[i for _r, i in rows], None]
+            lo, hi = dom.low[[r for r, _i in rows], None], dom.high[[r for r, _i in rows], None]
+            out = np.flatnonzero(np.any(~np.isfinite(xs) | (xs < lo) | (xs > hi), axis=0))
+            if out.size:
+                near[np.searchsorted(coarse, k + 1 + out[0]) - 1] = True
         dense = np.concatenate([np.arange(coarse[i] + 1, coarse[i + 1])
                                 for i in np.flatnonzero(near)] + [np.zeros(0, int)])
         if dense.size == 0:
