@@ -93,10 +93,10 @@ def _simplified(function: ca.Function) -> ca.Function:
     return ca.Function(function.name(), ins, outs, function.name_in(), function.name_out())
 
 
-def _first_input_jacobian(function: ca.Function) -> ca.Function:
-    """``function.jacobian()`` with the blocks of every input but the first structurally
-    zero: the Jacobian of a function whose other inputs are declared not differentiable
-    (``is_diff_in``), same inputs, outputs and names as CasADi's own."""
+def _one_input_jacobian(function: ca.Function, only: int) -> ca.Function:
+    """``function.jacobian()`` with the blocks of every input but input ``only``
+    structurally zero: the Jacobian of a function whose other inputs are declared not
+    differentiable (``is_diff_in``), same inputs, outputs and names as CasADi's own."""
     ins = [function.sx_in(i) for i in range(function.n_in())]
     outs = function.call(ins)
     seeds = [ca.SX.sym(f"out_{function.name_out(j)}", ca.Sparsity(*function.size_out(j)))
@@ -105,7 +105,7 @@ def _first_input_jacobian(function: ca.Function) -> ca.Function:
     for j, out in enumerate(outs):
         for i, arg in enumerate(ins):
             names.append(f"jac_{function.name_out(j)}_{function.name_in(i)}")
-            blocks.append(ca.jacobian(out, arg) if i == 0 else
+            blocks.append(ca.jacobian(out, arg) if i == only else
                           ca.SX(out.numel(), arg.numel()))
     return ca.Function(f"jac_{function.name()}", ins + seeds, [ca.cse(b) for b in blocks],
                        list(function.name_in()) + [f"out_{n}" for n in function.name_out()],
@@ -114,7 +114,7 @@ def _first_input_jacobian(function: ca.Function) -> ca.Function:
 
 def compiled_graph(function: ca.Function, *, jacobian: bool = False,
                    flags: tuple[str, ...] = ("-O1",),
-                   first_input_only: bool = False) -> ca.Function:
+                   only_input: int | None = None) -> ca.Function:
     """``function`` compiled to C (its common subexpressions merged first), with its
     Jacobian if asked, loaded from the disk cache; ``function`` itself when no compiler is
     available or compiling fails.
@@ -134,11 +134,11 @@ def compiled_graph(function: ca.Function, *, jacobian: bool = False,
     flags : tuple of str
         The optimization flags of the function's translation unit (-O1: the engine's
         output graph compiles three times faster than at -O2, and runs about as fast).
-    first_input_only : bool
-        With ``jacobian``: only the first input (the states) is differentiable, the
-        others are declared not (``is_diff_in``; their Jacobian blocks are structurally
-        zero). For right-hand sides handed to an integrator, which asks only ``d/dx``:
-        the full Jacobian also carries ``d/dp`` of every parameter, 6-40x the work.
+    only_input : int, optional
+        With ``jacobian``: only this input (the states) is differentiable, the others
+        are declared not (``is_diff_in``; their Jacobian blocks are structurally zero).
+        For right-hand sides handed to an integrator, which asks only ``d/dx``: the full
+        Jacobian also carries ``d/dp`` of every parameter, 6-40x the work.
 
     Returns
     -------
@@ -150,9 +150,10 @@ def compiled_graph(function: ca.Function, *, jacobian: bool = False,
         return function
     name = function.name()
     tag = " ".join((*flags, "jac", *JACOBIAN_FLAGS) if jacobian else flags)
-    first_input_only = bool(jacobian and first_input_only)
-    if first_input_only:
-        tag += " first-input"
+    if not jacobian:
+        only_input = None
+    if only_input is not None:
+        tag += f" only-input-{only_input}"
     key = hashlib.sha256(function.serialize().encode() + ca.__version__.encode()
                          + tag.encode()).hexdigest()[:20]
     library = cache_folder() / f"{name}-{'jac-' if jacobian else ''}{key}.so"
@@ -160,21 +161,21 @@ def compiled_graph(function: ca.Function, *, jacobian: bool = False,
         simple = _simplified(function)
         units = [(f"{name}.c", _source(simple), tuple(flags))]
         if jacobian:
-            jac = (_first_input_jacobian(function) if first_input_only
-                   else simple.jacobian())
+            jac = (simple.jacobian() if only_input is None
+                   else _one_input_jacobian(function, only_input))
             units.append((f"jac_{name}.c", _source(jac), JACOBIAN_FLAGS))
         if not _build(cc, library, units):
             return function
-    if first_input_only:
-        return ca.external(name, str(library),
-                           {"is_diff_in": [True] + [False] * (function.n_in() - 1)})
+    if only_input is not None:
+        return ca.external(name, str(library), {"is_diff_in": [
+            i == only_input for i in range(function.n_in())]})
     return ca.external(name, str(library))
 
 
-def compiled_with_jacobian(function: ca.Function, first_input_only: bool = False
+def compiled_with_jacobian(function: ca.Function, only_input: int | None = None
                            ) -> ca.Function:
     """:func:`compiled_graph` with the Jacobian (see there)."""
-    return compiled_graph(function, jacobian=True, first_input_only=first_input_only)
+    return compiled_graph(function, jacobian=True, only_input=only_input)
 
 
 def compiled(function: ca.Function) -> ca.Function:

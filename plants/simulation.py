@@ -286,7 +286,7 @@ def _fast(plant, stable: bool = False) -> dict | None:
     fast_h = compiled_graph(plant.h_function)
     if fast_h is plant.h_function:  # compiling failed: interpreted, as without a compiler
         return None
-    fast_rhs = compiled_with_jacobian(rhs, first_input_only=True)
+    fast_rhs = compiled_with_jacobian(rhs, only_input=0)
     if fast_rhs is rhs:
         return None
     cache["fast"] = {"rhs": fast_rhs, "h": fast_h}

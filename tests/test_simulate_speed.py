@@ -40,7 +40,7 @@ def test_state_only_jacobian_equals_the_graphs(tmp_path, monkeypatch):
     z, u, p = ca.SX.sym("z", 3), ca.SX.sym("u"), ca.SX.sym("p", 2)
     ode = ca.vertcat(-p[0] * z[0] + u, z[0] * z[1] - p[1] * z[2], ca.sin(z[2]) * u)
     fun = ca.Function("speed_rhs", [z, u, p], [ode], ["z", "u", "p"], ["dz"])
-    fast = compiled_with_jacobian(fun, first_input_only=True)
+    fast = compiled_with_jacobian(fun, only_input=0)
     assert fast is not fun
     jac = fast.jacobian()
     args = ([1.0, 2.0, 3.0], 0.7, [2.0, 3.0])
