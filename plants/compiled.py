@@ -27,7 +27,7 @@ import numpy as np
 from .cache import cache_folder
 
 __all__ = ["compiled", "compiled_graph", "compiled_with_jacobian", "compiler_available",
-           "evaluate", "cache_folder", "COMPILE_FLAGS", "JACOBIAN_FLAGS"]
+           "evaluate", "cache_folder", "COMPILE_FLAGS", "JACOBIAN_FLAGS", "STATE_JACOBIAN_FLAGS"]
 
 #: compiler flags of the cached libraries (part of the cache key)
 COMPILE_FLAGS = ("-O2", "-shared", "-fPIC")
@@ -35,6 +35,10 @@ COMPILE_FLAGS = ("-O2", "-shared", "-fPIC")
 #: called a few times per run (CVODES refactors rarely), so compile time matters more
 #: than speed there (-O0: 4-5 s for the engine's, against 30 s at -O1)
 JACOBIAN_FLAGS = ("-O0",)
+#: the states-only Jacobian's (``only_input``): a fraction of the full one's code, so -O1
+#: costs ~2 s more gcc on the engine and turboshaft and halves its evaluation, a third of
+#: the turboshaft's CVODES time at -O0
+STATE_JACOBIAN_FLAGS = ("-O1",)
 
 
 def _compiler() -> str | None:
@@ -149,9 +153,10 @@ def compiled_graph(function: ca.Function, *, jacobian: bool = False,
     if cc is None:
         return function
     name = function.name()
-    tag = " ".join((*flags, "jac", *JACOBIAN_FLAGS) if jacobian else flags)
     if not jacobian:
         only_input = None
+    jac_flags = JACOBIAN_FLAGS if only_input is None else STATE_JACOBIAN_FLAGS
+    tag = " ".join((*flags, "jac", *jac_flags) if jacobian else flags)
     if only_input is not None:
         tag += f" only-input-{only_input}"
     key = hashlib.sha256(function.serialize().encode() + ca.__version__.encode()
@@ -163,7 +168,7 @@ def compiled_graph(function: ca.Function, *, jacobian: bool = False,
         if jacobian:
             jac = (simple.jacobian() if only_input is None
                    else _one_input_jacobian(function, only_input))
-            units.append((f"jac_{name}.c", _source(jac), JACOBIAN_FLAGS))
+            units.append((f"jac_{name}.c", _source(jac), jac_flags))
         if not _build(cc, library, units):
             return function
     if only_input is not None:

@@ -67,10 +67,9 @@ _INTERVAL_FRACTION = 20
 #: bisection halvings that locate a domain crossing inside an interval (to 1e-9 of it)
 _LOCATE_HALVINGS = 30
 _CACHE_SIZE = 16
-#: the domain check of a dense grid (see ``_Run._check``): bounded outputs first at this
-#: many samples per CVODES step, at least :data:`DOMAIN_MIN_CHECKS` samples
-DOMAIN_CHECKS_PER_STEP = 4
-DOMAIN_MIN_CHECKS = 500
+#: the domain check of a dense grid (see ``_Run._check``): bounded outputs first at about
+#: this many samples of one integrator call
+DOMAIN_COARSE_CHECKS = 500
 #: graphs of fewer operations than this run interpreted: compiling them (a fraction of a
 #: second of gcc) would cost more than it saves (the test plants, small blocks)
 COMPILE_MIN_OPERATIONS = 200
@@ -666,7 +665,7 @@ class _Run:
             self.used += steps
             return False
         self.z[:, a + 1:b + 1] = zs
-        self._check(a, length, steps)
+        self._check(a, length, coarse=True)
         self._spend(steps, b, length)
         return True
 
@@ -750,24 +749,22 @@ class _Run:
         self._check(k, 1)
         self._spend(0, k + 1, 1)
 
-    def _check(self, k: int, length: int, steps: int = 0):
+    def _check(self, k: int, length: int, coarse: bool = False):
         """Domain at the samples ``k + 1 .. k + length``; on a violation, locate it.
 
-        After a call of ``steps`` CVODES steps over many more samples (a dense grid), the
-        bounded outputs (the engine's pressures and temperatures: ~4 us a sample, more
-        than the integration; bounded states are read at every sample) are evaluated
-        first at :data:`DOMAIN_CHECKS_PER_STEP`
-        samples per step (at least :data:`DOMAIN_MIN_CHECKS`), then at every sample of
-        each stretch where a bounded quantity comes closer to its bound than twice its
-        change across the stretch: a crossing anywhere inside is found at its first
-        sample, as by the check of every sample, unless the quantity leaves the domain
-        and comes back within one stretch, i.e. faster than the integrator's own steps
-        resolve it."""
+        With ``coarse`` (one integrator call over a dense grid), the bounded outputs
+        (the engine's pressures and temperatures: ~4 us a sample, more than its
+        integration on 6,001 samples; bounded states are read at every sample) are
+        evaluated first at about :data:`DOMAIN_COARSE_CHECKS` samples evenly spread, then
+        at every sample of each stretch where a bounded quantity comes closer to its
+        bound than twice its change across the stretch: a crossing anywhere inside is
+        found at its first sample, as by the check of every sample, unless the quantity
+        leaves the domain and comes back within one stretch (10 ms of a 5 s run on
+        6,001 samples)."""
         if not self.dom.bounds:
             return
         cols = np.arange(k + 1, k + length + 1)
-        stride = length // max(DOMAIN_CHECKS_PER_STEP * steps, DOMAIN_MIN_CHECKS) \
-            if steps else 1
+        stride = length // DOMAIN_COARSE_CHECKS if coarse else 1
         if stride > 1 and self.dom.out_rows:
             cols, v = self._near_bounds(k, length, stride)
         else:

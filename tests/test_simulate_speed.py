@@ -72,10 +72,10 @@ def test_a_non_finite_output_is_an_error_when_read():
 def test_coarse_then_dense_domain_check_finds_the_crossing_of_the_dense_one(
         monkeypatch, bounds):
     tank = _tank(**bounds)
-    t = np.linspace(0.0, 2.0, 20001)  # ~10 samples per CVODES step: checked coarse first
+    t = np.linspace(0.0, 2.0, 20001)  # checked coarse first, 40 samples apart
     with pytest.raises(SimulationError) as coarse:
         tank.simulate(t, x0=[1.0])
-    monkeypatch.setattr(simulation, "DOMAIN_MIN_CHECKS", 10**9)  # every sample
+    monkeypatch.setattr(simulation, "DOMAIN_COARSE_CHECKS", 10**9)  # every sample
     with pytest.raises(SimulationError) as dense:
         tank.simulate(t, x0=[1.0])
     assert coarse.value.time == dense.value.time
