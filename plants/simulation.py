@@ -401,7 +401,7 @@ def _output_map(plant, n: int):
 class _Domain:
     """The plant's domain bounds as arrays, evaluated on states and outputs."""
 
-    def __init__(self, plant):
+    def __init__(self, plant, stable: bool = False):
         self.plant = plant
         self.bounds = list(plant.domain)
         self.low = np.array([-np.inf if b.low is None else b.low for b in self.bounds])
@@ -418,9 +418,11 @@ class _Domain:
         self.out_rows = outs
         self._fn = (ca.Function(f"{plant.name}_domain", [plant.x, plant.u, plant.p],
                                 [plant.h[outs]]) if outs else None)
-        if self._fn is not None and _fast(plant) is not None:
-            # checked at every sample: compiled where the plant's graphs are (the
-            # engine's 17 bounded pressures and temperatures, ~5,000 operations)
+        if self._fn is not None and (_fast(plant) is not None or (
+                stable and self._fn.n_instructions() >= COMPILE_MIN_OPERATIONS)):
+            # checked at every sample: compiled where the plant's graphs are, or for a
+            # plant that recurs (the sampled loops'), the engine's 17 bounded pressures
+            # and temperatures being ~5,000 operations
             self._fn = compiled_graph(self._fn)
         self._maps = {}
 
@@ -464,10 +466,10 @@ class _Domain:
         return min(value - lo, hi - value)
 
 
-def _domain(plant) -> _Domain:
+def _domain(plant, stable: bool = False) -> _Domain:
     cache = plant.__dict__.setdefault("_simulation", {})
     if "domain" not in cache:
-        cache["domain"] = _Domain(plant)
+        cache["domain"] = _Domain(plant, stable)
     return cache["domain"]
 
 
@@ -479,7 +481,7 @@ def check_domain(plant, t, x, u) -> None:
     t = np.asarray(t, dtype=float).ravel()
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
-    dom = _domain(plant)
+    dom = _domain(plant, stable=True)
     if not np.all(np.isfinite(x)):
         k = int(np.flatnonzero(~np.all(np.isfinite(x), axis=0))[0])
         _fail(plant, t[k], x[:, max(k - 1, 0)], "the state became non-finite")

@@ -701,12 +701,6 @@ def _outputs(model: CoupledEngineEcu, x: np.ndarray, u: np.ndarray, method: str)
     return ys
 
 
-def _as_function(value) -> Callable[[float], float]:
-    if callable(value):
-        return value
-    return lambda _t, v=float(value): v
-
-
 def simulate_coupled(model: CoupledEngineEcu, start: dict, duration: float,
                      inputs: Mapping | None = None, *, truncate: bool = False,
                      rtol: float = 1e-6, atol: float = 1e-8, method: str = CVODES) -> dict:
@@ -770,9 +764,14 @@ def simulate_coupled(model: CoupledEngineEcu, start: dict, duration: float,
         defaults[name] = selection_measurements([name], model.outer, engine_y, {})[0]
     times = np.arange(n + 1) * dt
     mid = times[:-1] + 0.5 * dt
-    fns = {name: _as_function(given.get(name, defaults[name])) for name in ext}
-    w = np.array([[fns[name](t) for t in mid] for name in ext], dtype=float)
-    w_at = np.array([[fns[name](t) for t in times] for name in ext], dtype=float)
+    def sampled(name, at):  # a constant without a Python call per sample
+        value = given.get(name, defaults[name])
+        if callable(value):
+            return [value(t) for t in at]
+        return np.full(at.size, float(value))
+
+    w = np.array([sampled(name, mid) for name in ext], dtype=float)
+    w_at = np.array([sampled(name, times) for name in ext], dtype=float)
     if not (np.all(np.isfinite(w)) and np.all(np.isfinite(w_at))):
         raise SimulationError("coupled ECU run: an input value is not finite")
     scale = built["scale"]
