@@ -63,10 +63,11 @@ def control_response_capped(plant_name, t, inputs, x0, method, rtol, atol, cap_s
 
 
 # ------------------------------------------------------------ simulation benchmarks
-def first_call(script: str, points: int, cache: str, extra=()) -> float:
+def first_call(script: str, points: int, cache: str, extra=()) -> tuple[float, float]:
     """Seconds of the first ``plant.simulate`` in a new process whose compile cache is
     ``cache`` (an empty folder: cold, gcc included; a filled one: warm, the libraries
-    loaded). ``script`` is a bench that answers ``--first-call POINTS`` with them."""
+    loaded), without and with reading all its outputs (evaluated when first read).
+    ``script`` is a bench that answers ``--first-call POINTS`` with them."""
     import os
     import subprocess
     import sys
@@ -75,7 +76,8 @@ def first_call(script: str, points: int, cache: str, extra=()) -> float:
     out = subprocess.run([sys.executable, script, "--first-call", str(points), *extra],
                          env=env,
                          capture_output=True, text=True, check=True)
-    return float(out.stdout.split()[-1])
+    words = out.stdout.split()
+    return float(words[-2]), float(words[-1])
 
 
 def first_call_main(scenario, argv) -> bool:
@@ -89,35 +91,46 @@ def first_call_main(scenario, argv) -> bool:
 
     plant, t, inputs, x0, tol = scenario(int(argv[2]))
     t0 = time.perf_counter()
-    plant.simulate(t, inputs=inputs, x0=x0, **tol)
-    print(f"{time.perf_counter() - t0:.6f}")
+    r = plant.simulate(t, inputs=inputs, x0=x0, **tol)
+    t1 = time.perf_counter()
+    r.outputs  # noqa: B018  (evaluated when first read)
+    print(f"{t1 - t0:.6f} {time.perf_counter() - t0:.6f}")
     return True
 
 
 def simulation_bench(script: str, label: str, scenario, compare, points=(501, 6001),
                      extra=()):
     """Time ``plant.simulate`` of ``scenario(points)`` against python-control's LSODA on
-    ``plant.nlsys()`` (same tolerances) on each output grid: cold (new process, empty
-    compile cache), warm (new process, filled cache) and repeated (best of 3 in one
-    process; ``extra``: more arguments of the child). ``compare(plant, ours, lsoda)``
-    prints the agreement. Returns rows
-    ``(points, lsoda_s, cold_s, warm_s, repeat_s)``."""
+    ``plant.nlsys()`` (same tolerances; it evaluates every output at every point) on each
+    output grid: cold (new process, empty compile cache), warm (new process, filled
+    cache) and repeated (best of 3 in one process; ``extra``: more arguments of the
+    child), each without and with reading all outputs (``+out``: ``simulate`` evaluates
+    them when first read). ``compare(plant, ours, lsoda)`` prints the agreement. Returns
+    rows ``(points, lsoda_s, cold_s, warm_s, repeat_s, warm_out_s, repeat_out_s)``."""
     import tempfile
+
+    def ours_with_outputs(plant, t, inputs, x0, tol):
+        r = plant.simulate(t, inputs=inputs, x0=x0, **tol)
+        r.outputs  # noqa: B018
+        return r
 
     rows = []
     with tempfile.TemporaryDirectory(prefix="turboctl-bench-cache-") as cache:
         for n in points:
             plant, t, inputs, x0, tol = scenario(n)
-            cold = first_call(script, n, cache, extra)
-            warm = first_call(script, n, cache, extra)
+            cold, _cold_out = first_call(script, n, cache, extra)
+            warm, warm_out = first_call(script, n, cache, extra)
             rep, ours = best_of(lambda a=(plant, t, inputs, x0, tol): a[0].simulate(
                 a[1], inputs=a[2], x0=a[3], **a[4]))
+            rep_out, _r = best_of(lambda a=(plant, t, inputs, x0, tol): ours_with_outputs(*a))
             lsoda_s, lsoda = best_of(lambda a=(plant, t, inputs, x0, tol): control_response(
                 *a[:4], "LSODA", a[4]["rtol"], a[4]["atol"]), repeat=1)
             print(f"{label}, {n} output points: LSODA {lsoda_s * 1e3:8.1f} ms | "
                   f"plant.simulate cold {cold * 1e3:8.1f} ms ({lsoda_s / cold:6.1f}x), "
-                  f"warm {warm * 1e3:7.1f} ms ({lsoda_s / warm:6.1f}x), "
-                  f"repeated {rep * 1e3:7.2f} ms ({lsoda_s / rep:6.1f}x)")
+                  f"warm {warm * 1e3:7.1f} ms ({lsoda_s / warm:6.1f}x; +out "
+                  f"{lsoda_s / warm_out:6.1f}x), repeated {rep * 1e3:7.2f} ms "
+                  f"({lsoda_s / rep:6.1f}x; +out {rep_out * 1e3:7.2f} ms, "
+                  f"{lsoda_s / rep_out:6.1f}x)")
             compare(plant, ours, lsoda)
-            rows.append((n, lsoda_s, cold, warm, rep))
+            rows.append((n, lsoda_s, cold, warm, rep, warm_out, rep_out))
     return rows

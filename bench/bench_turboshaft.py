@@ -78,7 +78,7 @@ def main() -> int:
     for name in names:
         rows = simulation_bench(__file__, f"{name} {DURATION:g} s", SCENARIOS[name], compare,
                                 extra=(name,))
-        for n, _lsoda, _cold, _warm, rep in rows:
+        for n, _lsoda, _cold, _warm, rep, *_out in rows:
             print(f"    {name} real-time factor at {n} points (repeated): "
                   f"{DURATION / rep:.1f}x")
     return 0
