@@ -282,13 +282,12 @@ def _fast(plant, stable: bool = False) -> dict | None:
             print("note: no C compiler found (gcc/cc): simulating with the interpreted "
                   "CasADi graph (same numbers, slower)", file=sys.stderr)
         return None
-    fast_h = compiled_graph(plant.h_function)
-    if fast_h is plant.h_function:  # compiling failed: interpreted, as without a compiler
-        return None
     fast_rhs = compiled_with_jacobian(rhs, only_input=0)
     if fast_rhs is rhs:
         return None
-    cache["fast"] = {"rhs": fast_rhs, "h": fast_h}
+    # the outputs' library is loaded when outputs are first evaluated (:func:`_outputs_of`):
+    # its cache key alone (the graph's serialization) costs the engine 80 ms
+    cache["fast"] = {"rhs": fast_rhs}
     return cache["fast"]
 
 
@@ -387,12 +386,22 @@ def outputs_at(plant, x, u) -> np.ndarray:
     return evaluate(_output_map(plant, x.shape[1]), [x, u, plant.parameter_vector])[0][0]
 
 
+def _outputs_of(plant) -> ca.Function:
+    """The output function ``h``, compiled where the plant's right-hand side is
+    (:func:`_fast`; loaded on first use)."""
+    fast = _fast(plant)
+    if fast is None:
+        return plant.h_function
+    if "h" not in fast:
+        fast["h"] = compiled_graph(plant.h_function)
+    return fast["h"]
+
+
 def _output_map(plant, n: int):
     """``h`` mapped over ``n`` samples, the parameters passed once (not repeated)."""
     cache = plant.__dict__.setdefault("_output_maps", {})
     if n not in cache:
-        fast = _fast(plant)
-        h = plant.h_function if fast is None else fast["h"]
+        h = _outputs_of(plant)
         cache[n] = h.map("h_map", "serial", n, [2], [])
     return cache[n]
 
