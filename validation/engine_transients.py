@@ -61,7 +61,7 @@ from design.registry import loop_definition
 from linearize import trim
 from linearize.trim import ground_idle
 from plants.atmosphere import ENVELOPE_DAYS
-from plants.compiled import compiled
+from plants.compiled import compiled, evaluate
 from plants.compose import connect
 from plants.errors import SimulationError, TurboctlError
 from plants.integration import CVODES, RODAS3_METHOD, interval_integrator, scaled_ode
@@ -697,7 +697,8 @@ def _outputs(model: CoupledEngineEcu, x: np.ndarray, u: np.ndarray, method: str)
         if k1 - k0 < width:  # pad with the last sample (a physical point)
             xa[:, k1 - k0:] = x[:, k1 - 1:k1]
             ua[:, k1 - k0:] = u[:, k1 - 1:k1]
-        ys[:, k0:k1] = np.asarray(fmap(xa, ua, p.parameter_vector))[:, :k1 - k0]
+        # on numpy arrays (a FunctionBuffer): no conversion to and from DM per chunk
+        ys[:, k0:k1] = evaluate(fmap, [xa, ua, p.parameter_vector])[0][0][:, :k1 - k0]
     return ys
 
 
