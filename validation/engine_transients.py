@@ -665,7 +665,9 @@ def _sampled_run(model: CoupledEngineEcu, n: int, rtol: float = 1e-6, atol: floa
     record = ca.vertcat(demand, selected, *[refs[k] for k in LOOPS],
                         *[now[k] for k in LOOPS], *[cmds[k] for k in LOOPS],
                         sum(clamped))
-    step = ca.Function("coupled_ecu_step", [carry, w], [carry_next, record])
+    # common subexpressions merged (the stages' right-hand sides, the measurement and
+    # the scheduling read the same quantities): the same operations, fewer of them
+    step = ca.Function("coupled_ecu_step", [carry, w], ca.cse([carry_next, record]))
     run = step.mapaccum("coupled_ecu_run", n)
     out = {"run": compiled(run) if method == RODAS3_METHOD else run, "ext": ext_names,
            "nq": sel_law.nstates, "nx": {k: model.laws[k].nstates for k in LOOPS},
@@ -684,8 +686,10 @@ def _outputs(model: CoupledEngineEcu, x: np.ndarray, u: np.ndarray, method: str)
         return np.asarray(p.h_function.map(x.shape[1])(x, u, p.parameter_vector))
     width = CHUNK_SAMPLES + 1
     if "output_map" not in model.cache:
-        model.cache["output_map"] = compiled(p.h_function.map("coupled_outputs", "serial",
-                                                              width, [2], []))
+        ins = p.h_function.sx_in()  # common subexpressions merged: same numbers, less work
+        h = ca.Function("coupled_h", ins, ca.cse(p.h_function.call(ins)))
+        model.cache["output_map"] = compiled(h.map("coupled_outputs", "serial", width, [2],
+                                                   []))
     fmap = model.cache["output_map"]
     m = x.shape[1]
     ys = np.empty((p.noutputs, m))
