@@ -52,7 +52,8 @@ from .errors import SignalError, SimulationError
 from .integration import function_integrator, scaled_integrator, scaled_ode
 from .suggest import did_you_mean
 
-__all__ = ["simulate", "input_trajectory", "check_domain", "interval_integrator_of", "outputs_at",
+__all__ = ["simulate", "SimulationResponse", "input_trajectory", "check_domain",
+           "interval_integrator_of", "outputs_at",
            "EDGE_FRACTION"]
 
 #: a held input jumping by more than this fraction of its declared scale between two output
