@@ -28,7 +28,7 @@ import numpy as np
 from .cache import cache_folder
 
 __all__ = ["compiled", "compiled_graph", "compiled_with_jacobian", "compiler_available",
-           "evaluate", "cache_folder", "COMPILE_FLAGS", "JACOBIAN_FLAGS"]
+           "evaluate", "cache_folder", "COMPILE_FLAGS", "JACOBIAN_FLAGS", "STATE_JACOBIAN_FLAGS"]
 
 #: compiler flags of the cached libraries (part of the cache key)
 COMPILE_FLAGS = ("-O2", "-shared", "-fPIC")
@@ -36,6 +36,10 @@ COMPILE_FLAGS = ("-O2", "-shared", "-fPIC")
 #: called a few times per run (CVODES refactors rarely), so compile time matters more
 #: than speed there (-O0: 4-5 s for the engine's, against 30 s at -O1)
 JACOBIAN_FLAGS = ("-O0",)
+#: the states-only Jacobian's (``only_input``): a fraction of the full one's code, so -O1
+#: costs ~2 s more gcc on the engine and turboshaft and halves its evaluation, a third of
+#: the turboshaft's CVODES time at -O0
+STATE_JACOBIAN_FLAGS = ("-O1",)
 
 
 def _compiler() -> str | None:
@@ -118,8 +122,28 @@ def _simplified(function: ca.Function) -> ca.Function:
     return ca.Function(function.name(), ins, outs, function.name_in(), function.name_out())
 
 
+def _one_input_jacobian(function: ca.Function, only: int) -> ca.Function:
+    """``function.jacobian()`` with the blocks of every input but input ``only``
+    structurally zero: the Jacobian of a function whose other inputs are declared not
+    differentiable (``is_diff_in``), same inputs, outputs and names as CasADi's own."""
+    ins = [function.sx_in(i) for i in range(function.n_in())]
+    outs = function.call(ins)
+    seeds = [ca.SX.sym(f"out_{function.name_out(j)}", ca.Sparsity(*function.size_out(j)))
+             for j in range(function.n_out())]
+    blocks, names = [], []
+    for j, out in enumerate(outs):
+        for i, arg in enumerate(ins):
+            names.append(f"jac_{function.name_out(j)}_{function.name_in(i)}")
+            blocks.append(ca.jacobian(out, arg) if i == only else
+                          ca.SX(out.numel(), arg.numel()))
+    return ca.Function(f"jac_{function.name()}", ins + seeds, [ca.cse(b) for b in blocks],
+                       list(function.name_in()) + [f"out_{n}" for n in function.name_out()],
+                       names)
+
+
 def compiled_graph(function: ca.Function, *, jacobian: bool = False,
-                   flags: tuple[str, ...] = ("-O1",)) -> ca.Function:
+                   flags: tuple[str, ...] = ("-O1",),
+                   only_input: int | None = None) -> ca.Function:
     """``function`` compiled to C (its common subexpressions merged first), with its
     Jacobian if asked, loaded from the disk cache; ``function`` itself when no compiler is
     available or compiling fails.
@@ -139,6 +163,11 @@ def compiled_graph(function: ca.Function, *, jacobian: bool = False,
     flags : tuple of str
         The optimization flags of the function's translation unit (-O1: the engine's
         output graph compiles three times faster than at -O2, and runs about as fast).
+    only_input : int, optional
+        With ``jacobian``: only this input (the states) is differentiable, the others
+        are declared not (``is_diff_in``; their Jacobian blocks are structurally zero).
+        For right-hand sides handed to an integrator, which asks only ``d/dx``: the full
+        Jacobian also carries ``d/dp`` of every parameter, 6-40x the work.
 
     Returns
     -------
@@ -149,7 +178,12 @@ def compiled_graph(function: ca.Function, *, jacobian: bool = False,
     if cc is None:
         return function
     name = function.name()
-    tag = " ".join((*flags, "jac", *JACOBIAN_FLAGS) if jacobian else flags)
+    if not jacobian:
+        only_input = None
+    jac_flags = JACOBIAN_FLAGS if only_input is None else STATE_JACOBIAN_FLAGS
+    tag = " ".join((*flags, "jac", *jac_flags) if jacobian else flags)
+    if only_input is not None:
+        tag += f" only-input-{only_input}"
     key = hashlib.sha256(function.serialize().encode() + ca.__version__.encode()
                          + tag.encode()).hexdigest()[:20]
     library = cache_folder() / f"{name}-{'jac-' if jacobian else ''}{key}.so"
@@ -159,16 +193,21 @@ def compiled_graph(function: ca.Function, *, jacobian: bool = False,
                 simple = _simplified(function)
                 units = [(f"{name}.c", _source(simple), tuple(flags))]
                 if jacobian:
-                    units.append((f"jac_{name}.c", _source(simple.jacobian()),
-                                  JACOBIAN_FLAGS))
+                    jac = (simple.jacobian() if only_input is None
+                           else _one_input_jacobian(function, only_input))
+                    units.append((f"jac_{name}.c", _source(jac), jac_flags))
                 if not _build(cc, library, units):
                     return function
+    if only_input is not None:
+        return ca.external(name, str(library), {"is_diff_in": [
+            i == only_input for i in range(function.n_in())]})
     return ca.external(name, str(library))
 
 
-def compiled_with_jacobian(function: ca.Function) -> ca.Function:
+def compiled_with_jacobian(function: ca.Function, only_input: int | None = None
+                           ) -> ca.Function:
     """:func:`compiled_graph` with the Jacobian (see there)."""
-    return compiled_graph(function, jacobian=True)
+    return compiled_graph(function, jacobian=True, only_input=only_input)
 
 
 def compiled(function: ca.Function) -> ca.Function:

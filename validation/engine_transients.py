@@ -61,7 +61,7 @@ from design.registry import loop_definition
 from linearize import trim
 from linearize.trim import ground_idle
 from plants.atmosphere import ENVELOPE_DAYS
-from plants.compiled import compiled
+from plants.compiled import compiled, evaluate
 from plants.compose import connect
 from plants.errors import SimulationError, TurboctlError
 from plants.integration import CVODES, RODAS3_METHOD, interval_integrator, scaled_ode
@@ -669,7 +669,9 @@ def _sampled_run(model: CoupledEngineEcu, n: int, rtol: float = 1e-6, atol: floa
     record = ca.vertcat(demand, selected, *[refs[k] for k in LOOPS],
                         *[now[k] for k in LOOPS], *[cmds[k] for k in LOOPS],
                         sum(clamped))
-    step = ca.Function("coupled_ecu_step", [carry, w], [carry_next, record])
+    # common subexpressions merged (the stages' right-hand sides, the measurement and
+    # the scheduling read the same quantities): the same operations, fewer of them
+    step = ca.Function("coupled_ecu_step", [carry, w], ca.cse([carry_next, record]))
     run = step.mapaccum("coupled_ecu_run", n)
     out = {"run": compiled(run) if method == RODAS3_METHOD else run, "ext": ext_names,
            "nq": sel_law.nstates, "nx": {k: model.laws[k].nstates for k in LOOPS},
@@ -688,8 +690,10 @@ def _outputs(model: CoupledEngineEcu, x: np.ndarray, u: np.ndarray, method: str)
         return np.asarray(p.h_function.map(x.shape[1])(x, u, p.parameter_vector))
     width = CHUNK_SAMPLES + 1
     if "output_map" not in model.cache:
-        model.cache["output_map"] = compiled(p.h_function.map("coupled_outputs", "serial",
-                                                              width, [2], []))
+        ins = p.h_function.sx_in()  # common subexpressions merged: same numbers, less work
+        h = ca.Function("coupled_h", ins, ca.cse(p.h_function.call(ins)))
+        model.cache["output_map"] = compiled(h.map("coupled_outputs", "serial", width, [2],
+                                                   []))
     fmap = model.cache["output_map"]
     m = x.shape[1]
     ys = np.empty((p.noutputs, m))
@@ -701,14 +705,9 @@ def _outputs(model: CoupledEngineEcu, x: np.ndarray, u: np.ndarray, method: str)
         if k1 - k0 < width:  # pad with the last sample (a physical point)
             xa[:, k1 - k0:] = x[:, k1 - 1:k1]
             ua[:, k1 - k0:] = u[:, k1 - 1:k1]
-        ys[:, k0:k1] = np.asarray(fmap(xa, ua, p.parameter_vector))[:, :k1 - k0]
+        # on numpy arrays (a FunctionBuffer): no conversion to and from DM per chunk
+        ys[:, k0:k1] = evaluate(fmap, [xa, ua, p.parameter_vector])[0][0][:, :k1 - k0]
     return ys
-
-
-def _as_function(value) -> Callable[[float], float]:
-    if callable(value):
-        return value
-    return lambda _t, v=float(value): v
 
 
 def simulate_coupled(model: CoupledEngineEcu, start: dict, duration: float,
@@ -774,9 +773,14 @@ def simulate_coupled(model: CoupledEngineEcu, start: dict, duration: float,
         defaults[name] = selection_measurements([name], model.outer, engine_y, {})[0]
     times = np.arange(n + 1) * dt
     mid = times[:-1] + 0.5 * dt
-    fns = {name: _as_function(given.get(name, defaults[name])) for name in ext}
-    w = np.array([[fns[name](t) for t in mid] for name in ext], dtype=float)
-    w_at = np.array([[fns[name](t) for t in times] for name in ext], dtype=float)
+    def sampled(name, at):  # a constant without a Python call per sample
+        value = given.get(name, defaults[name])
+        if callable(value):
+            return [value(t) for t in at]
+        return np.full(at.size, float(value))
+
+    w = np.array([sampled(name, mid) for name in ext], dtype=float)
+    w_at = np.array([sampled(name, times) for name in ext], dtype=float)
     if not (np.all(np.isfinite(w)) and np.all(np.isfinite(w_at))):
         raise SimulationError("coupled ECU run: an input value is not finite")
     scale = built["scale"]
