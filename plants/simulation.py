@@ -457,6 +457,14 @@ class _Domain:
             v[r] = x[i] if is_state else y[i]
         return v
 
+    def values_from(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Bounded quantities from states ``x`` and all outputs ``y`` (same columns), for
+        a caller that has the outputs already (:func:`check_domain`)."""
+        v = np.empty((len(self.bounds), x.shape[1]))
+        for r, (is_state, i) in enumerate(self.rows):
+            v[r] = x[i] if is_state else y[self.out_rows[i]]
+        return v
+
     def first_violation(self, v: np.ndarray):
         """``(point, bound row)`` of the first sample out of the domain, or None."""
         if not self.bounds:

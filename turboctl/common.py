@@ -34,6 +34,7 @@ from . import __version__
 # (tests/test_startup.py). `plants` and `plants.units` are light until first used.
 
 __all__ = [
+    "BadValue", "count_option",
     "add_range_option",
     "out_of_range",
     "range_context",
@@ -372,6 +373,25 @@ def save_figure(fig, path, option: str = "--plot", dpi: int = 110,
 
 
 # ------------------------------------------------------------- outputs, up front
+class BadValue(argparse.ArgumentTypeError, ValueError):
+    """A refused option value: argparse shows its message (one line, exit 2)."""
+
+
+def count_option(text: str, *, low: int = 1, high: int | None = None) -> int:
+    """An option's whole count (``--jobs``, ``--samples``), refused with one line when it
+    is not a whole number from ``low`` to ``high``."""
+    from plants.units import parse_count
+
+    try:
+        n = parse_count(text)
+    except ValueError as exc:
+        raise BadValue(str(exc)) from None
+    if n < low or (high is not None and n > high):
+        raise BadValue(f"{n}: give {low} to {high}" if high is not None else
+                       f"{n}: give at least {low}")
+    return n
+
+
 class OutputPath(str):
     """An output path typed on the command line (an argparse ``type``): a ``str`` that
     knows how to check itself before any computation (:func:`check_outputs`)."""

@@ -10,6 +10,7 @@ from plants.units import format_value, from_si, parse_typed_value, parse_value_l
 
 from ..common import (
     add_plant_arguments,
+    count_option,
     load_plant,
     marks,
     model_json,
@@ -63,17 +64,7 @@ def register(sub):
 
 
 def _jobs(text: str) -> int:
-    import argparse
-
-    from plants.units import parse_count
-
-    try:
-        jobs = parse_count(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(str(exc)) from None
-    if not 1 <= jobs <= 256:
-        raise argparse.ArgumentTypeError(f"{jobs}: give 1 to 256 worker processes")
-    return jobs
+    return count_option(text, high=256)
 
 
 def _value(plant, name: str, text: str) -> float:

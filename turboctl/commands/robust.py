@@ -3,21 +3,24 @@ its plant's uncertainty, sensitivity ranking and worst case (validation.robust).
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
-from ..common import add_allow_fail_option, output_folder, save_figure, write_csv, write_json
+from ..common import (
+    BadValue,
+    add_allow_fail_option,
+    count_option,
+    output_folder,
+    save_figure,
+    write_csv,
+    write_json,
+)
 
 # Heavy imports (validation.robust: design, python-control, scipy; joblib, dask) stay
 # inside run(): `turboctl --help` loads every command module.
 
 LOOPS = ("igv", "pts", "fcu", "governor")
 MARKER = "turboctl's marker (.turboctl-robust, format turboctl-robust/1)"
-
-
-class BadValue(argparse.ArgumentTypeError, ValueError):
-    """A refused option value: argparse shows its message (one line, exit 2)."""
 
 
 def _is_robust_folder(path) -> bool:
@@ -27,12 +30,7 @@ def _is_robust_folder(path) -> bool:
 
 
 def _count(text: str) -> int:
-    from plants.units import parse_count
-
-    try:
-        return parse_count(text)
-    except ValueError as exc:
-        raise BadValue(str(exc)) from None
+    return count_option(text)
 
 
 def _seed(text: str) -> int:
