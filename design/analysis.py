@@ -29,7 +29,7 @@ from scipy import signal as sps
 from .controllers import Controller
 from .ecu_law import discretize
 
-__all__ = ["loop_metrics", "frequency_grid", "FastLoopEvaluator", "step_horizon"]
+__all__ = ["loop_metrics", "frequency_grid", "FastLoopEvaluator", "step_horizon", "step_output"]
 
 
 def frequency_grid(loop, n: int = 600, discrete: bool = True) -> np.ndarray:
@@ -56,7 +56,56 @@ def step_horizon(loop, bandwidth_guess: float | None = None) -> float:
 
 def _response(sys, w, discrete):
     x = np.exp(1j * w * sys.dt) if discrete else 1j * w
-    return np.asarray(sys(x)).reshape(sys.noutputs, sys.ninputs, len(w))
+    return _evaluate(sys, x)
+
+
+def _evaluate(sys, x, chunk: int = 256):
+    """``sys(x)`` of a ``StateSpace`` at the points ``x``, shape ``(outputs, inputs,
+    len(x))``: python-control's own fallback (``C (xI - A)^-1 B + D`` by one LAPACK
+    solve per point) with the solves stacked, ``chunk`` points per call (the same
+    factorizations, so the same numbers, without a Python loop over the points);
+    python-control's ``sys(x)`` where that cannot apply (no states, a singular point)."""
+    x = np.atleast_1d(np.asarray(x, dtype=complex))
+    n = sys.nstates
+    if n < 2:
+        return np.asarray(sys(x)).reshape(sys.noutputs, sys.ninputs, len(x))
+    a, b, c, d = (np.asarray(m) for m in (sys.A, sys.B, sys.C, sys.D))
+    out = np.empty((sys.noutputs, sys.ninputs, len(x)), dtype=complex)
+    eye = np.eye(n)
+    try:
+        for k in range(0, len(x), chunk):
+            xs = x[k:k + chunk]
+            xr = np.linalg.solve(xs[:, None, None] * eye - a, b)
+            out[:, :, k:k + chunk] = np.moveaxis(c @ xr + d, 0, -1)
+    except np.linalg.LinAlgError:   # a point on a pole: python-control's handling
+        return np.asarray(sys(x)).reshape(sys.noutputs, sys.ninputs, len(x))
+    return out
+
+
+def _frd(sys, w, discrete):
+    """``control.frd(sys, w)``, its response computed by :func:`_evaluate`."""
+    return control.frd(_response(sys, w, discrete), w, dt=sys.dt)
+
+
+def _disk_margins(lsys, w, discrete):
+    """``control.disk_margins(lsys, w, skew=0)`` of a SISO loop (balanced disk margin
+    ``alpha = 1 / max|S - 1/2|``, its gain and phase margins), with the response of
+    ``S - I/2`` from :func:`_evaluate` and python-control's formulas elementwise."""
+    eye = control.ss([], [], [], np.eye(1))
+    st = eye.feedback(lsys) + (-0.5) * eye
+    st_mag = np.abs(_response(st, w, discrete)[0, 0])
+    dm = 1.0 / st_mag
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gamma_min = (1 - 0.5 * dm) / (1 + 0.5 * dm)
+        gamma_max = (1 + 0.5 * dm) / (1 - 0.5 * dm)
+        dgm = 20.0 * np.log10(np.minimum(1 / gamma_min, gamma_max))
+        dgm[np.isnan(dgm)] = math.inf
+        cosine = (1 + gamma_min * gamma_max) / (gamma_min + gamma_max)
+        dpm = np.where(np.abs(cosine) >= 1.0, math.inf,
+                       np.rad2deg(np.arccos(np.clip(cosine, -1.0, 1.0))))
+        dpm[np.isinf(gamma_max)] = 90.0
+    gm = float(np.min(dgm)) if dgm.size and not np.isinf(dgm).all() else math.inf
+    return float(np.min(dm)), gm, float(np.min(dpm))
 
 
 def _bandwidth(mag, w, dc):
@@ -131,7 +180,7 @@ def loop_metrics(loop, discrete: bool = True, load_step: float = 500.0,
     w = frequency_grid(loop, 3000, discrete)
     # margins from the frequency response on a dense grid: the polynomial method of
     # stability_margins is ill-conditioned on these stiff, high-order sampled loops
-    gms, pms, _sms, wpcs, wgcs, _wms = control.stability_margins(control.frd(lsys, w),
+    gms, pms, _sms, wpcs, wgcs, _wms = control.stability_margins(_frd(lsys, w, discrete),
                                                                  returnall=True)
     gm, wpc, gm_low = _gain_margins(np.asarray(gms), np.asarray(wpcs))
     pms, wgcs = np.asarray(pms, dtype=float), np.asarray(wgcs, dtype=float)
@@ -140,7 +189,9 @@ def loop_metrics(loop, discrete: bool = True, load_step: float = 500.0,
         pm, wgc = pms[k], wgcs[k]
     else:
         pm, wgc = math.inf, math.nan
-    dm, dgm, dpm = control.disk_margins(lsys, w, skew=0.0)
+    # dgm is in dB already (as python-control gives it); the report's
+    # disk_gain_margin_db has always been 20 log10 of it, kept so the values do not move
+    dm, dgm, dpm = _disk_margins(lsys, w, discrete)
     txr = cl[0, 0]
     one = np.array([1.0]) if discrete else np.array([0.0])
     dc = complex(np.squeeze(txr(one[0] if discrete else 0.0))) if stable else math.nan
@@ -172,26 +223,88 @@ def loop_metrics(loop, discrete: bool = True, load_step: float = 500.0,
             t = np.arange(0.0, tend + loop.ecu.sample_time / 2, loop.ecu.sample_time)
         else:
             t = np.linspace(0.0, tend, 4000)
-        info = control.step_info(txr, t)
+        final = txr.dcgain()
+        # step_info on the response as step_info(txr, t) would compute it (same final
+        # value, the dcgain; a zero one would make it take the last sample instead)
+        info = (control.step_info(step_output(txr, t), t, yfinal=final) if final
+                else control.step_info(txr, t))
         out["overshoot_pct"] = float(info["Overshoot"])
         # step_info gives nan when the response has not settled within the horizon
         out["settling_time_s"] = _nan_inf(info["SettlingTime"])
         out["rise_time_s"] = _nan_inf(info["RiseTime"])
-        ustep = control.step_response(cl[2, 0], t)
-        out["peak_command_per_unit"] = float(np.max(np.abs(ustep.outputs)))
+        out["peak_command_per_unit"] = float(np.max(np.abs(step_output(cl[2, 0], t))))
         if loop.disturbance:
             gf = complex(np.squeeze(cl[0, 1](1.0 if discrete else 0.0)))
             out["load_error_steady"] = abs(gf.real) * load_step
             tl = (np.arange(0.0, load_time + loop.ecu.sample_time / 2, loop.ecu.sample_time)
                   if discrete else np.linspace(0.0, load_time, 2000))
-            resp = control.step_response(cl[0, 1], tl)
-            out["load_error"] = abs(float(np.squeeze(resp.outputs)[-1])) * load_step
+            out["load_error"] = abs(float(step_output(cl[0, 1], tl)[-1])) * load_step
     else:
         out.update(overshoot_pct=math.inf, settling_time_s=math.inf, rise_time_s=math.inf,
                    peak_command_per_unit=math.inf)
         if loop.disturbance:
             out["load_error"] = out["load_error_steady"] = math.inf
     return out
+
+
+def step_output(sys, t) -> np.ndarray:
+    """Unit-step response of a SISO ``StateSpace`` from rest on the evenly spaced times
+    ``t`` (from 0): ``control.step_response(sys, t).outputs`` (to rounding, ~1e-13
+    relative; tests/test_analysis_step.py) without its Python loop over the samples.
+
+    Discrete (``t`` on the sample grid): ``x+ = A x + B``, ``y = C x + D``, as
+    ``scipy.signal.dlsim`` steps it. Continuous: python-control's exact sampling of the
+    linearly interpolated (here constant) input, ``x+ = Ad x + Bd0 + Bd1`` with ``Ad``,
+    ``Bd0``, ``Bd1`` from one matrix exponential, ``y = C x + D``.
+    """
+    from scipy.linalg import expm
+
+    t = np.asarray(t, dtype=float)
+    a, b, c, d = (np.asarray(m, dtype=float) for m in (sys.A, sys.B, sys.C, sys.D))
+    n = a.shape[0]
+    if sys.ninputs != 1 or sys.noutputs != 1:
+        raise ValueError(f"step_output: a SISO system is needed, not {sys.noutputs} "
+                         f"outputs x {sys.ninputs} inputs")
+    if n == 0:
+        return np.full(t.size, d[0, 0])
+    if not control.isdtime(sys, strict=True):
+        dt = (t[-1] - t[0]) / (t.size - 1)
+        m = np.zeros((n + 2, n + 2))
+        m[:n, :n] = a * dt
+        m[:n, n] = b[:, 0] * dt
+        m[n, n + 1] = 1.0
+        em = expm(m)
+        ad, bd1 = em[:n, :n], em[:n, n + 1]
+        bd0 = em[:n, n] - bd1
+        a, bvec = ad, bd0 + bd1
+    else:
+        bvec = b[:, 0]
+    return _recursion(a, bvec, c[0], d[0, 0], t.size)
+
+
+def _recursion(a, b, c, d, npts: int) -> np.ndarray:
+    """``y_k = c x_k + d`` for ``x_{k+1} = a x_k + b``, ``x_0 = 0``, ``k < npts``, in
+    blocks of ``m`` samples: ``x_{j+i} = a^i x_j + s_i`` (``s_i`` the state ``i``
+    samples after rest), so a block's outputs are one matrix product,
+    ``[c a^i]_i x_j + [c s_i + d]_i``, and ``x_{j+m} = a^m x_j + s_m``."""
+    n = a.shape[0]
+    m = int(min(max(8, math.isqrt(npts)), 256, npts))
+    rows = np.empty((m, n))
+    s = np.zeros((m + 1, n))
+    row = np.array(c, dtype=float)
+    for i in range(m):
+        rows[i] = row
+        row = row @ a
+        s[i + 1] = a @ s[i] + b
+    am = np.linalg.matrix_power(a, m)
+    offsets = s[:m] @ c + d
+    y = np.empty(npts)
+    x = np.zeros(n)
+    for j in range(0, npts, m):
+        k = min(m, npts - j)
+        y[j:j + k] = rows[:k] @ x + offsets[:k]
+        x = am @ x + s[m]
+    return y
 
 
 class FastLoopEvaluator:
@@ -324,13 +437,7 @@ def _step(acl, bcol, crow, nsteps, max_points: int = 2500):
         a, b = big[:n, :n], big[:n, n]
     else:
         a, b = acl, bcol
-    npts = math.ceil(nsteps / stride)
-    x = np.zeros(n)
-    y = np.empty(npts)
-    for k in range(npts):
-        y[k] = crow @ x
-        x = a @ x + b
-    return y, stride
+    return _recursion(a, b, crow, 0.0, math.ceil(nsteps / stride)), stride
 
 
 def _step_metrics(y, dt, final):

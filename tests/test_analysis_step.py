@@ -1,0 +1,102 @@
+"""design.analysis's loop-free evaluations against python-control's own.
+
+The step responses (:func:`design.analysis.step_output`, the blocked recursion the fast
+evaluator also uses), the stacked frequency response and the disk margins replace
+python-control calls with a Python loop per sample / frequency; each must give
+python-control's numbers to rounding (the report's check values must not move)."""
+
+import control
+import numpy as np
+import pytest
+
+from design import analysis
+from design.analysis import loop_metrics, step_output
+from design.controllers import Controller
+from design.ecu import Lvdt
+from design.loops import FeedbackLoop
+from design.synthetic import ehsa_like, fcu_like
+
+
+@pytest.fixture(scope="module")
+def loops():
+    ehsa = FeedbackLoop("ehsa", ehsa_like(), actuator="current", output="piston_position",
+                        disturbance="load_force", sensor=Lvdt(gain=100.0), bias=0.3)
+    fcu = FeedbackLoop("fcu", fcu_like(), actuator="current",
+                       output="metering_valve_position", sensor=Lvdt(gain=4000.0), bias=0.4)
+    return [ehsa.with_controller(Controller("pi", {"kp": 0.5, "ki": 2.0}, sign=-1)),
+            fcu.with_controller(Controller("pi", {"kp": 2e-4, "ki": 4e-3}, sign=-1))]
+
+
+def _close(ours, ref):
+    ref = np.asarray(ref, dtype=float)
+    assert ours.shape == ref.shape
+    scale = np.max(np.abs(ref))
+    assert np.max(np.abs(ours - ref)) <= 1e-12 * scale, np.max(np.abs(ours - ref)) / scale
+
+
+@pytest.mark.parametrize("discrete", [True, False])
+def test_step_output_is_python_controls_step_response(loops, discrete):
+    for loop in loops:
+        cl = loop.closed_loop(discrete)
+        dt = loop.ecu.sample_time
+        t = (np.arange(0.0, 0.5 + dt / 2, dt) if discrete else np.linspace(0.0, 0.5, 4000))
+        for i, j in ((0, 0), (2, 0), (0, 1)):
+            if j >= cl.ninputs:
+                continue
+            sys = cl[i, j]
+            _close(step_output(sys, t), control.step_response(sys, t).outputs)
+
+
+def test_step_output_on_a_high_order_system():
+    rng = np.random.default_rng(3)
+    sys = control.drss(24, 1, 1, dt=1e-3, strictly_proper=False)
+    sys = control.ss(sys.A * 0.999, sys.B, sys.C, rng.normal(size=(1, 1)), 1e-3)
+    t = np.arange(0, 7001) * 1e-3   # long: many blocks of the recursion
+    _close(step_output(sys, t), control.step_response(sys, t).outputs)
+
+
+def test_step_output_refuses_mimo(loops):
+    with pytest.raises(ValueError, match="SISO"):
+        step_output(loops[0].closed_loop(True), np.arange(3) * 1e-3)
+
+
+@pytest.mark.parametrize("discrete", [True, False])
+def test_frequency_response_and_disk_margins_are_python_controls(loops, discrete):
+    for loop in loops:
+        lsys = loop.loop_transfer(discrete)
+        w = analysis.frequency_grid(loop, 400, discrete)
+        x = np.exp(1j * w * lsys.dt) if discrete else 1j * w
+        ref = np.asarray(lsys(x)).reshape(1, 1, -1)
+        ours = analysis._evaluate(lsys, x, chunk=64)
+        assert np.max(np.abs(ours - ref)) <= 1e-13 * np.max(np.abs(ref))
+        dm, dgm, dpm = control.disk_margins(lsys, w, skew=0.0)
+        assert analysis._disk_margins(lsys, w, discrete) == pytest.approx(
+            (dm, dgm, dpm), rel=1e-12)
+
+
+def _python_control_way(monkeypatch):
+    """design.analysis with its replacements put back to the python-control calls."""
+    monkeypatch.setattr(analysis, "step_output",
+                        lambda sys, t: np.asarray(control.step_response(sys, t).outputs))
+    monkeypatch.setattr(analysis, "_evaluate", lambda sys, x: np.asarray(sys(x)).reshape(
+        sys.noutputs, sys.ninputs, len(x)))
+    monkeypatch.setattr(analysis, "_frd", lambda sys, w, discrete: control.frd(sys, w))
+
+    def disk(lsys, w, discrete):
+        dm, dgm, dpm = control.disk_margins(lsys, w, skew=0.0)
+        return float(dm), float(dgm), float(dpm)
+
+    monkeypatch.setattr(analysis, "_disk_margins", disk)
+
+
+@pytest.mark.parametrize("discrete", [True, False])
+def test_loop_metrics_as_with_python_control(loops, discrete, monkeypatch):
+    """Every metric as python-control's step_info / step_response / frd /
+    disk_margins gave it (relative 1e-10: rounding only)."""
+    ours = [loop_metrics(loop, discrete) for loop in loops]
+    _python_control_way(monkeypatch)
+    for got, loop in zip(ours, loops):
+        ref = loop_metrics(loop, discrete)
+        assert got.keys() == ref.keys()
+        for key, value in ref.items():
+            assert got[key] == pytest.approx(value, rel=1e-10, abs=1e-12), key
