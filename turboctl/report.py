@@ -66,6 +66,7 @@ def _figure_png(spec) -> str:
     import matplotlib
 
     matplotlib.use("Agg")
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     from .report_figures import DPI, FIGSIZE, PANEL_HEIGHT, figure_style
@@ -75,6 +76,10 @@ def _figure_png(spec) -> str:
             fig = spec.figure
         else:
             fig = Figure(figsize=FIGSIZE)
+            # drawn on an Agg canvas from the start: tight_layout and savefig (same dpi)
+            # then share one renderer and its text-extent cache (same pixels, ~10 % less
+            # time than tight_layout on the default canvas's throwaway renderer)
+            FigureCanvasAgg(fig)
             spec.draw(fig)
             rows = max((ax.get_subplotspec().get_geometry()[0] for ax in fig.axes
                         if ax.get_subplotspec() is not None), default=1)

@@ -74,8 +74,26 @@ def scheduled_points(grid: dict) -> list[tuple[str, dict]]:
     return out
 
 
+#: each loop's nominal plant, loaded once per process: a plant is not changed by
+#: trimming or simulating it, so the grid points share one (and its compiled functions)
+#: instead of loading the same parameter set twice per point
+_PLANTS: dict = {}
+
+
+def _plant(name: str):
+    """The loop's nominal plant (``definition.load_plant()``), loaded once per process."""
+    if name not in _PLANTS:
+        _PLANTS[name] = _definition(name).load_plant()
+    return _PLANTS[name]
+
+
 def _plant_and_op(name: str, point: dict):
-    return operating_point(name, point)
+    return operating_point(name, point, plant=_plant(name))
+
+
+def _build_loop(name: str, point: dict):
+    """:func:`design.build_loop` on the shared nominal plant (:func:`_plant`)."""
+    return build_loop(name, point, plant=_plant(name))
 
 
 def _point_text(name: str, point: dict) -> str:
@@ -92,7 +110,7 @@ def _loop_at(name: str, point: dict, gs, kind: str = "grid"):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ctrl = gs.controller_at(point, warn=False)
-    loop = build_loop(name, point).with_controller(ctrl)
+    loop = _build_loop(name, point).with_controller(ctrl)
 
     class _Design:  # the pieces compare_step reads from a design
         pass
@@ -242,7 +260,7 @@ def _design_section(name: str, design) -> Section:
              if k in definition.variable_names}
     label = f"nominal {_point_text(name, point)}" if point else "nominal"
     checks = spec_checks(label, design.table)
-    plant = definition.load_plant()
+    plant = _plant(name)
     op_rows = operating_point_rows(definition, plant, design.loop.operating_point)
     L = design.loop.loop_transfer(discrete=True)
     w = np.logspace(0, math.log10(math.pi / design.loop.ecu.sample_time) - 1e-3, 400)
@@ -402,11 +420,11 @@ def _large_signal_section(name: str, gs, quick: bool) -> Section:
     definition = _definition(name)
     cases = definition.validation
     sec = Section(f"loop_{name}_large", "Large signals and disturbances", "")
-    plant0 = definition.load_plant()
+    plant0 = _plant(name)
     point = cases.full_move_from(plant0)
     plant, op = _plant_and_op(name, point)
     ctrl = gs.controller_at(point, warn=False)
-    loop = build_loop(name, point).with_controller(ctrl)
+    loop = _build_loop(name, point).with_controller(ctrl)
     lo, hi = loop.ecu.current_low, loop.ecu.current_high
     full = definition.travel(plant)
     target = cases.full_move_to * full
@@ -468,11 +486,11 @@ def _fraction(definition, point) -> float:
 
 def _disturbance_checks(name, definition, gs, case, curves) -> list[Check]:
     """Run one disturbance case held at its point: its checks, its curve columns."""
-    plant0 = definition.load_plant()
+    plant0 = _plant(name)
     point = case.point(plant0)
     plant, op = _plant_and_op(name, point)
     ctrl = gs.controller_at(point, warn=False)
-    loop = build_loop(name, point).with_controller(ctrl)
+    loop = _build_loop(name, point).with_controller(ctrl)
     ref = float(op.state(loop.output))
     values = case.values(plant, point) if case.values else {}
     run = simulate_sampled_loop(plant, None, loop, case.duration, ref, x0=op,
