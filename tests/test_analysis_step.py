@@ -47,12 +47,25 @@ def test_step_output_is_python_controls_step_response(loops, discrete):
             _close(step_output(sys, t), control.step_response(sys, t).outputs)
 
 
-def test_step_output_on_a_high_order_system():
-    rng = np.random.default_rng(3)
-    sys = control.drss(24, 1, 1, dt=1e-3, strictly_proper=False)
-    sys = control.ss(sys.A * 0.999, sys.B, sys.C, rng.normal(size=(1, 1)), 1e-3)
-    t = np.arange(0, 7001) * 1e-3   # long: many blocks of the recursion
-    _close(step_output(sys, t), control.step_response(sys, t).outputs)
+@pytest.mark.parametrize("seed", [0, 1])
+def test_step_output_on_a_high_order_system(seed):
+    """A random 24-state system, spectral radius 0.995 (slow: 7,001 samples, many
+    blocks of the recursion), against scipy's dlsim and an extended-precision
+    recursion (both roundings within 1e-12 of it)."""
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(24, 24))
+    a *= 0.995 / np.max(np.abs(np.linalg.eigvals(a)))
+    b, c, d = rng.normal(size=(24, 1)), rng.normal(size=(1, 24)), rng.normal(size=(1, 1))
+    sys = control.ss(a, b, c, d, 1e-3)
+    t = np.arange(0, 7001) * 1e-3
+    ours = step_output(sys, t)
+    _close(ours, control.step_response(sys, t).outputs)
+    x, exact = np.zeros(24, dtype=np.longdouble), np.empty(t.size, dtype=np.longdouble)
+    al, bl, cl = (m.astype(np.longdouble) for m in (a, b[:, 0], c[0]))
+    for k in range(t.size):
+        exact[k] = cl @ x + np.longdouble(d[0, 0])
+        x = al @ x + bl
+    _close(ours, exact)
 
 
 def test_step_output_refuses_mimo(loops):
