@@ -82,18 +82,22 @@ def _evaluate(sys, x, chunk: int = 256):
     return out
 
 
-def _frd(sys, w, discrete):
-    """``control.frd(sys, w)``, its response computed by :func:`_evaluate`."""
-    return control.frd(_response(sys, w, discrete), w, dt=sys.dt)
+def _frd(sys, w, discrete, response=None):
+    """``control.frd(sys, w)``, its response computed by :func:`_evaluate` (or given)."""
+    if response is None:
+        response = _response(sys, w, discrete)
+    return control.frd(response, w, dt=sys.dt)
 
 
-def _disk_margins(lsys, w, discrete):
+def _disk_margins(lsys, w, discrete, response=None):
     """``control.disk_margins(lsys, w, skew=0)`` of a SISO loop (balanced disk margin
-    ``alpha = 1 / max|S - 1/2|``, its gain and phase margins), with the response of
-    ``S - I/2`` from :func:`_evaluate` and python-control's formulas elementwise."""
-    eye = control.ss([], [], [], np.eye(1))
-    st = eye.feedback(lsys) + (-0.5) * eye
-    st_mag = np.abs(_response(st, w, discrete)[0, 0])
+    ``alpha = 1 / max|S - 1/2|``, its gain and phase margins) with python-control's
+    formulas elementwise, ``S = 1 / (1 + L)`` from the loop's response on ``w``
+    (``response``, else computed by :func:`_evaluate`) where python-control evaluates
+    the realization of ``feedback(1, L)`` (the same values to rounding)."""
+    if response is None:
+        response = _response(lsys, w, discrete)
+    st_mag = np.abs(1.0 / (1.0 + response[0, 0]) - 0.5)
     dm = 1.0 / st_mag
     with np.errstate(divide="ignore", invalid="ignore"):
         gamma_min = (1 - 0.5 * dm) / (1 + 0.5 * dm)
@@ -180,8 +184,9 @@ def loop_metrics(loop, discrete: bool = True, load_step: float = 500.0,
     w = frequency_grid(loop, 3000, discrete)
     # margins from the frequency response on a dense grid: the polynomial method of
     # stability_margins is ill-conditioned on these stiff, high-order sampled loops
-    gms, pms, _sms, wpcs, wgcs, _wms = control.stability_margins(_frd(lsys, w, discrete),
-                                                                 returnall=True)
+    lresp = _response(lsys, w, discrete)
+    gms, pms, _sms, wpcs, wgcs, _wms = control.stability_margins(
+        _frd(lsys, w, discrete, lresp), returnall=True)
     gm, wpc, gm_low = _gain_margins(np.asarray(gms), np.asarray(wpcs))
     pms, wgcs = np.asarray(pms, dtype=float), np.asarray(wgcs, dtype=float)
     if pms.size:
@@ -191,7 +196,7 @@ def loop_metrics(loop, discrete: bool = True, load_step: float = 500.0,
         pm, wgc = math.inf, math.nan
     # dgm is in dB already (as python-control gives it); the report's
     # disk_gain_margin_db has always been 20 log10 of it, kept so the values do not move
-    dm, dgm, dpm = _disk_margins(lsys, w, discrete)
+    dm, dgm, dpm = _disk_margins(lsys, w, discrete, lresp)
     txr = cl[0, 0]
     one = np.array([1.0]) if discrete else np.array([0.0])
     dc = complex(np.squeeze(txr(one[0] if discrete else 0.0))) if stable else math.nan

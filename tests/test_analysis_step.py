@@ -93,9 +93,10 @@ def _python_control_way(monkeypatch):
                         lambda sys, t: np.asarray(control.step_response(sys, t).outputs))
     monkeypatch.setattr(analysis, "_evaluate", lambda sys, x: np.asarray(sys(x)).reshape(
         sys.noutputs, sys.ninputs, len(x)))
-    monkeypatch.setattr(analysis, "_frd", lambda sys, w, discrete: control.frd(sys, w))
+    monkeypatch.setattr(analysis, "_frd",
+                        lambda sys, w, discrete, response=None: control.frd(sys, w))
 
-    def disk(lsys, w, discrete):
+    def disk(lsys, w, discrete, response=None):
         dm, dgm, dpm = control.disk_margins(lsys, w, skew=0.0)
         return float(dm), float(dgm), float(dpm)
 
