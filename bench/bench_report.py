@@ -8,9 +8,11 @@ time of the first progress line on stderr (target: within 2 s) and the peak memo
 the largest process, and each job's wall and CPU time as its progress step reports them
 (the report's parts run as jobs on two processes: validation.report_content). The load
 average before and after says how busy the machine was. ``--cold`` runs with an empty
-compile cache (``TURBOCTL_CACHE`` a new folder); ``--quick`` the quick report.
+compile cache (``TURBOCTL_CACHE`` a new folder); ``--quick`` the quick report;
+``--keep DIR`` writes the report to ``DIR`` (a new or report folder) and keeps it, to
+compare its check values (``summary.json``) and CSV data with another run's.
 
-Run: ``python bench/bench_report.py [--quick] [--cold]``
+Run: ``python bench/bench_report.py [--quick] [--cold] [--keep DIR]``
 """
 
 from __future__ import annotations
@@ -26,10 +28,15 @@ from pathlib import Path
 
 
 def main() -> int:
-    quick = "--quick" in sys.argv[1:]
-    cold = "--cold" in sys.argv[1:]
+    args = sys.argv[1:]
+    if "-h" in args or "--help" in args:
+        print(__doc__.strip())
+        return 0
+    quick = "--quick" in args
+    cold = "--cold" in args
+    keep = args[args.index("--keep") + 1] if "--keep" in args[:-1] else None
     with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "report"
+        out = Path(keep) if keep else Path(tmp) / "report"
         env = dict(os.environ)
         if cold:
             env["TURBOCTL_CACHE"] = str(Path(tmp) / "cache")
