@@ -82,11 +82,53 @@ def _evaluate(sys, x, chunk: int = 256):
     return out
 
 
-def _frd(sys, w, discrete, response=None):
-    """``control.frd(sys, w)``, its response computed by :func:`_evaluate` (or given)."""
-    if response is None:
-        response = _response(sys, w, discrete)
-    return control.frd(response, w, dt=sys.dt)
+def _frd_margins(response, w):
+    """``control.stability_margins(control.frd(response, w), returnall=True)`` of a
+    SISO loop's response on the grid ``w``: ``(gm, pm, sm, w_180, wc, wstab)``.
+
+    python-control's 'frd' method step by step (the same interpolating spline of the
+    real and imaginary parts, the same sign changes on the grid, brentq and
+    minimize_scalar refinements), the spline evaluated on the whole grid in one
+    ``splev`` call where python-control calls it once per point (the same numbers)."""
+    from scipy import optimize
+    from scipy.interpolate import splev, splprep
+
+    data = np.asarray(response, dtype=complex).reshape(-1)
+    omega = np.sort(np.asarray(w, dtype=float))
+    tck, _u = splprep(u=omega, x=[data.real, data.imag], w=1.0 / (np.abs(data) + 0.001),
+                      s=0.0, k=3 if omega.size > 3 else omega.size - 1)
+
+    def ev(x):
+        re, im = splev(np.array(x, ndmin=1, dtype=float), tck, der=0)
+        out = re + 1.0j * im
+        return out if np.ndim(x) else out[0]
+
+    def mod(x):  # |L| - 1
+        return np.abs(ev(x)) - 1
+
+    def arg(x):  # the phase angle from -180 deg
+        return np.angle(-ev(x))
+
+    def dstab(x):  # the distance from -1
+        return np.abs(ev(x) + 1.0)
+
+    widx = np.where(np.diff(np.sign(arg(omega))))[0]
+    widx = widx[np.real(ev(omega[widx])) <= 0]
+    w_180 = np.array([optimize.brentq(arg, omega[i], omega[i + 1]) for i in widx])
+    w180_resp = ev(w_180)
+    widx = np.where(np.diff(np.sign(mod(omega))))[0]
+    wc = np.array([optimize.brentq(mod, omega[i], omega[i + 1]) for i in widx])
+    wc_resp = ev(wc)
+    widx, = np.where(np.diff(np.sign(np.diff(dstab(omega)))) > 0)
+    wstab = np.array([optimize.minimize_scalar(dstab, bracket=(omega[i], omega[i + 1])).x
+                      for i in widx])
+    wstab = wstab[(wstab >= omega[0]) * (wstab <= omega[-1])]
+    ws_resp = ev(wstab)
+    with np.errstate(all="ignore"):  # |L| = 0 gives an infinite margin
+        gm = 1.0 / np.abs(w180_resp)
+    pm = np.remainder(np.angle(wc_resp, deg=True), 360.0) - 180.0
+    sm = np.abs(ws_resp + 1.0)
+    return gm, pm, sm, w_180, wc, wstab
 
 
 def _disk_margins(lsys, w, discrete, response=None):
@@ -185,8 +227,7 @@ def loop_metrics(loop, discrete: bool = True, load_step: float = 500.0,
     # margins from the frequency response on a dense grid: the polynomial method of
     # stability_margins is ill-conditioned on these stiff, high-order sampled loops
     lresp = _response(lsys, w, discrete)
-    gms, pms, _sms, wpcs, wgcs, _wms = control.stability_margins(
-        _frd(lsys, w, discrete, lresp), returnall=True)
+    gms, pms, _sms, wpcs, wgcs, _wms = _frd_margins(lresp, w)
     gm, wpc, gm_low = _gain_margins(np.asarray(gms), np.asarray(wpcs))
     pms, wgcs = np.asarray(pms, dtype=float), np.asarray(wgcs, dtype=float)
     if pms.size:

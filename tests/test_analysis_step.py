@@ -82,6 +82,9 @@ def test_frequency_response_and_disk_margins_are_python_controls(loops, discrete
         ref = np.asarray(lsys(x)).reshape(1, 1, -1)
         ours = analysis._evaluate(lsys, x, chunk=64)
         assert np.max(np.abs(ours - ref)) <= 1e-13 * np.max(np.abs(ref))
+        for mine, theirs in zip(analysis._frd_margins(ours, w), control.stability_margins(
+                control.frd(ref, w), returnall=True)):
+            np.testing.assert_allclose(mine, theirs, rtol=1e-12)
         dm, dgm, dpm = control.disk_margins(lsys, w, skew=0.0)
         assert analysis._disk_margins(lsys, w, discrete) == pytest.approx(
             (dm, dgm, dpm), rel=1e-12)
@@ -93,8 +96,8 @@ def _python_control_way(monkeypatch):
                         lambda sys, t: np.asarray(control.step_response(sys, t).outputs))
     monkeypatch.setattr(analysis, "_evaluate", lambda sys, x: np.asarray(sys(x)).reshape(
         sys.noutputs, sys.ninputs, len(x)))
-    monkeypatch.setattr(analysis, "_frd",
-                        lambda sys, w, discrete, response=None: control.frd(sys, w))
+    monkeypatch.setattr(analysis, "_frd_margins", lambda resp, w: control.stability_margins(
+        control.frd(resp, w), returnall=True))
 
     def disk(lsys, w, discrete, response=None):
         dm, dgm, dpm = control.disk_margins(lsys, w, skew=0.0)
@@ -105,8 +108,8 @@ def _python_control_way(monkeypatch):
 
 @pytest.mark.parametrize("discrete", [True, False])
 def test_loop_metrics_as_with_python_control(loops, discrete, monkeypatch):
-    """Every metric as python-control's step_info / step_response / frd /
-    disk_margins gave it (relative 1e-10: rounding only)."""
+    """Every metric as python-control's step_info / step_response / frd +
+    stability_margins / disk_margins gave it (relative 1e-10: rounding only)."""
     ours = [loop_metrics(loop, discrete) for loop in loops]
     _python_control_way(monkeypatch)
     for got, loop in zip(ours, loops):
