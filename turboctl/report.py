@@ -86,6 +86,9 @@ def _figure_png(spec) -> str:
             if rows > 2:  # stacked panels get room to read
                 fig.set_size_inches(fig.get_size_inches()[0], PANEL_HEIGHT * rows + 1.0)
             fig.tight_layout()
+            # no layout engine left on the figure (tight_layout leaves a placeholder):
+            # with one, savefig draws the whole figure once more before printing it
+            fig.set_layout_engine(None)
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=DPI)
     if spec.figure is not None:
