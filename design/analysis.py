@@ -2,7 +2,12 @@
 
 :func:`loop_metrics` is the reference computation with python-control
 (``stability_margins``, ``disk_margins``, ``step_info``) on the loop's ``StateSpace``
-objects; it is what a :class:`~design.tuning.Design` reports. :class:`FastLoopEvaluator`
+objects; it is what a :class:`~design.tuning.Design` reports. Where python-control
+loops in Python over samples or frequencies (``dlsim`` in ``step_response``, one solve
+per frequency, one spline evaluation per grid point in the FRD margins) the same
+computation runs vectorized here (:func:`step_output`, ``_evaluate``,
+``_frd_margins``, ``_disk_margins``): python-control's numbers to rounding
+(tests/test_analysis_step.py), several times faster. :class:`FastLoopEvaluator`
 computes the same quantities from precomputed frequency responses and matrices, for the
 optimizer's inner loop (hundreds of evaluations per design); the tuner always re-checks
 its result with :func:`loop_metrics`.
