@@ -240,8 +240,7 @@ def loop_metrics(loop, discrete: bool = True, load_step: float = 500.0,
         pm, wgc = pms[k], wgcs[k]
     else:
         pm, wgc = math.inf, math.nan
-    # dgm is in dB already (as python-control gives it); the report's
-    # disk_gain_margin_db has always been 20 log10 of it, kept so the values do not move
+    # dgm is in dB already, as python-control gives it
     dm, dgm, dpm = _disk_margins(lsys, w, discrete, lresp)
     txr = cl[0, 0]
     one = np.array([1.0]) if discrete else np.array([0.0])
@@ -257,8 +256,7 @@ def loop_metrics(loop, discrete: bool = True, load_step: float = 500.0,
         "crossover_hz": _finite(wgc) / (2 * math.pi),
         "phase_crossover_hz": _finite(wpc) / (2 * math.pi),
         "disk_margin": float(dm),
-        "disk_gain_margin_db": 20 * math.log10(float(dgm)) if dgm > 0 and np.isfinite(dgm)
-        else math.inf,
+        "disk_gain_margin_db": float(dgm) if np.isfinite(dgm) else math.inf,
         "disk_phase_margin_deg": float(dpm),
         "bandwidth_hz": bw / (2 * math.pi),
         "steady_state_error": abs(1.0 - dc.real) if stable else math.inf,
