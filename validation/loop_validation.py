@@ -29,6 +29,7 @@ from design.ecu_law import ScheduledEcuLaw
 from design.plant_loops import operating_point
 from design.registry import loop_definition, loop_definitions
 from design.scheduling import gain_curves
+from linearize.executor import run_samples
 
 from .closed_loop import compare_step, simulate_sampled_loop, step_metrics
 from .loop_figures import (
@@ -156,18 +157,24 @@ def validate_loop(name: str, quick: bool = False, progress=None, *, schedule=Non
     section.subsections.append(_design_section(name, nominal))
     section.subsections.append(_schedule_section(name, gs, gain_curves(gs), nominal))
 
-    # small steps at grid points and midpoints, both directions
-    duration = cases.step_duration
+    # small steps at grid points and midpoints, both directions: one executor task a
+    # point (linearize.executor.run_samples; in this process: the report already runs
+    # its loops on both cores, one job a loop), so a point that fails is a failed check
+    # with its reason and the others still run
+    points = scheduled_points(grid)
+    task = _StepTask(name, gs, points, cases.step_duration)
     rows, step_checks, overlays = [], [], {}
-    for kind, point in scheduled_points(grid):
-        plant, op = _plant_and_op(name, point)
-        d, law = _loop_at(name, point, gs, kind)
-        size = cases.small_step(plant, point)
-        up = compare_step(plant, op, d, law, size, duration)
-        down = compare_step(plant, op, d, law, -size, duration)
+    for (kind, point), outcome in zip(points, run_samples(task, len(points), jobs=1)):
         label = f"{kind} {_point_text(name, point)}"
+        if not outcome.ok:
+            step_checks.append(check_true(f"{label}: small steps run", False,
+                                          outcome.reason))
+            if progress:
+                progress(f"{name} {label} (failed)")
+            continue
+        up, down, current = (outcome.result[k] for k in ("up", "down", "current"))
         step_checks.extend(_direction_checks(label, up, down))
-        rows.append({"point": label, "current_A": float(op.input("current")),
+        rows.append({"point": label, "current_A": current,
                      "rise_lin_ms": up.linear["rise_time_s"] * 1e3,
                      "rise_up_ms": up.nonlinear["rise_time_s"] * 1e3,
                      "rise_down_ms": down.nonlinear["rise_time_s"] * 1e3,
@@ -181,6 +188,9 @@ def validate_loop(name: str, quick: bool = False, progress=None, *, schedule=Non
                            up.nonlinear_response - up.nonlinear_response[0])
         if progress:
             progress(f"{name} {label}")
+    if not rows:
+        raise RuntimeError(f"loop {name}: no grid point's small steps ran "
+                           f"({step_checks[0].detail if step_checks else 'no points'})")
     steps = Section(f"loop_{name}_steps", "Small steps: nonlinear against linear",
                     f"A step of {cases.small_step_text or 'a small size'} each way "
                     "from every grid point and every cell midpoint, scheduled gains, "
@@ -199,6 +209,23 @@ def validate_loop(name: str, quick: bool = False, progress=None, *, schedule=Non
     section.subsections.append(steps)
     section.subsections.append(_large_signal_section(name, gs, quick))
     return section
+
+
+class _StepTask:
+    """``task(i)``: the small steps up and down at point ``i`` of ``points`` (a kind and
+    a scheduling point), the nonlinear loop against the linear prediction."""
+
+    def __init__(self, name: str, gs, points: list, duration: float):
+        self.name, self.gs, self.points, self.duration = name, gs, points, duration
+
+    def __call__(self, index: int) -> dict:
+        kind, point = self.points[index]
+        plant, op = _plant_and_op(self.name, point)
+        d, law = _loop_at(self.name, point, self.gs, kind)
+        size = _definition(self.name).validation.small_step(plant, point)
+        return {"up": compare_step(plant, op, d, law, size, self.duration),
+                "down": compare_step(plant, op, d, law, -size, self.duration),
+                "current": float(op.input("current"))}
 
 
 def _direction_checks(label: str, up, down) -> list[Check]:
