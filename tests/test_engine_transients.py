@@ -122,7 +122,7 @@ def test_domain_exit_and_failed_trim_are_failed_checks(model, monkeypatch):
     from linearize.errors import TrimError
     from validation import engine_transients as et
 
-    def leave(plant, t, x, u):  # a bound crossed at 1.2 s
+    def leave(plant, t, x, u, y=None):  # a bound crossed at 1.2 s (y: the outputs)
         if t[-1] >= 1.2:
             err = SimulationError("left its physical domain: test bound fails")
             err.time, err.signal = 1.2, "engine_tit"

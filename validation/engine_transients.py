@@ -680,6 +680,29 @@ def _sampled_run(model: CoupledEngineEcu, n: int, rtol: float = 1e-6, atol: floa
     return out
 
 
+def _output_map(model: CoupledEngineEcu):
+    """The fast path's compiled map of the plant's outputs over ``CHUNK_SAMPLES + 1``
+    columns, built once per model (the report builds it before its workers fork:
+    :func:`prepare_fast_path`)."""
+    if "output_map" not in model.cache:
+        p = model.plant
+        ins = p.h_function.sx_in()  # common subexpressions merged: same numbers, less work
+        h = ca.Function("coupled_h", ins, ca.cse(p.h_function.call(ins)))
+        model.cache["output_map"] = compiled(h.map("coupled_outputs", "serial",
+                                                   CHUNK_SAMPLES + 1, [2], []))
+    return model.cache["output_map"]
+
+
+def prepare_fast_path(model: CoupledEngineEcu) -> None:
+    """Build the studies' compiled run (:data:`CHUNK_SAMPLES` samples at the studies'
+    tolerances) and output map now: building them (the graph, its common subexpressions,
+    the C code whose hash names the cached library) costs about 1.5 s, which the
+    report's transient jobs, forked after this, inherit instead of each paying it."""
+    _sampled_run(model, CHUNK_SAMPLES, STUDY_RTOL, STUDY_ATOL, STUDY_METHOD)
+    if STUDY_METHOD == RODAS3_METHOD:
+        _output_map(model)
+
+
 def _outputs(model: CoupledEngineEcu, x: np.ndarray, u: np.ndarray, method: str) -> np.ndarray:
     """The plant's outputs at the samples (columns of ``x``, ``u``). The fast path
     evaluates them with one compiled map of ``CHUNK_SAMPLES + 1`` columns, chunk by chunk
@@ -689,12 +712,7 @@ def _outputs(model: CoupledEngineEcu, x: np.ndarray, u: np.ndarray, method: str)
     if method != RODAS3_METHOD:
         return np.asarray(p.h_function.map(x.shape[1])(x, u, p.parameter_vector))
     width = CHUNK_SAMPLES + 1
-    if "output_map" not in model.cache:
-        ins = p.h_function.sx_in()  # common subexpressions merged: same numbers, less work
-        h = ca.Function("coupled_h", ins, ca.cse(p.h_function.call(ins)))
-        model.cache["output_map"] = compiled(h.map("coupled_outputs", "serial", width, [2],
-                                                   []))
-    fmap = model.cache["output_map"]
+    fmap = _output_map(model)
     m = x.shape[1]
     ys = np.empty((p.noutputs, m))
     for k0 in range(0, m, width):
@@ -791,6 +809,7 @@ def simulate_coupled(model: CoupledEngineEcu, start: dict, duration: float,
     # in chunks of CHUNK_SAMPLES (one mapaccum each), the domain checked after each: a
     # run that leaves it stops there instead of integrating a non-physical state
     xs, recs, exit_, k0 = [carry[:nh, None] * scale[:, None]], [], None, 0
+    fast, ys_c, y_end = method == RODAS3_METHOD, [], None
     while k0 < n and exit_ is None:
         m = min(chunk, n - k0)
         run = built["run"] if m == chunk else _sampled_run(model, m, rtol, atol, method)["run"]
@@ -808,8 +827,13 @@ def simulate_coupled(model: CoupledEngineEcu, start: dict, duration: float,
                 uc[j] = np.append(row, row[-1])
             else:
                 uc[j] = uh[ext.index(name)]
+        # fast path: the chunk's outputs once, read by the domain check and kept for the
+        # record (its columns but the last are the record's: the last's applied currents
+        # are the next chunk's first, except at the run's end)
+        # (the held plant's outputs are the plant's)
+        yc = _outputs(model, xc[:p.nstates], uc, method) if fast else None
         try:
-            check_domain(model.held, times[k0:k0 + m + 1], xc, uc)
+            check_domain(model.held, times[k0:k0 + m + 1], xc, uc, yc)
         except SimulationError as exc:
             if not truncate or not hasattr(exc, "time"):
                 raise
@@ -817,6 +841,9 @@ def simulate_coupled(model: CoupledEngineEcu, start: dict, duration: float,
                      "message": str(exc).split(" with state")[0]}
         xs.append(xc[:, 1:])
         recs.append(rec_c)
+        if fast:
+            ys_c.append(yc[:, :m])
+            y_end = yc[:, m:]
         k0 += m
     xh = np.hstack(xs)
     rec = np.hstack(recs)
@@ -829,13 +856,16 @@ def simulate_coupled(model: CoupledEngineEcu, start: dict, duration: float,
             uh[k] = rec[2 + len(LOOPS) + LOOPS.index(_LOOP_OF_CURRENT[name])]
         else:
             uh[k] = w_at[ext.index(name)]
+    ys = np.hstack(ys_c + [y_end]) if fast else None
     if exit_ is not None:  # nothing non-physical is returned
         keep = times < exit_["time"]
         if keep.sum() < 2:
             raise SimulationError(f"coupled ECU run: {exit_['message']}")
         times, xh, uh, rec, w_at = (times[keep], xh[:, keep], uh[:, keep], rec[:, keep],
                                     w_at[:, keep])
-    ys = _outputs(model, xh[:p.nstates], uh, method)
+        ys = None if ys is None else ys[:, keep]
+    if ys is None:
+        ys = _outputs(model, xh[:p.nstates], uh, method)
     out = {"time": times, "domain_exit": exit_}
     for k, name in enumerate(p.output_names):
         out[name] = ys[k]

@@ -134,15 +134,22 @@ def _quiet(text: str) -> None:
 
 def _engine_prerequisite() -> None:
     """The engine plant, its outer loop (tuned: the costliest step shared by the engine
-    studies and the transients), the closed-loop engine and the coupled ECU model, built
-    in this process. (Their compiled functions are built by the first job that runs
+    studies and the transients), the closed-loop engine and the coupled ECU model with
+    its run's graph (:func:`validation.engine_transients.prepare_fast_path`), built in
+    this process. (Their compiled functions are built by the first job that runs
     them: on a cold cache two workers compile the two models' at once, and a library
     being compiled is waited for, not compiled twice: plants.compiled.)"""
     from . import engine_closed_loop as ecl
     from . import engine_transients as et
 
     ecl.engine_design()
-    et.coupled_engine_ecu()
+    model = et.coupled_engine_ecu()
+    et.prepare_fast_path(model)
+    # the steady states every transient job reads (each day's flat-rated maximum, a
+    # secant of trims, and its idle), trimmed once here rather than once per job
+    for day in _SHARED.get("transient_days", ()):
+        model.maximum(day)
+        model.engine_steady(day, model.idle())
     _closed_loop_engine()
 
 
@@ -206,6 +213,8 @@ def _transient_jobs(quick: bool):
     them, one job per manoeuvre (every day; quick: the load acceptance at ISA, one job)."""
     from . import engine_transients as et
 
+    # the days the prerequisite trims the shared steady states at (_engine_prerequisite)
+    _SHARED["transient_days"] = [] if quick else list(et.DAYS.values())
     if quick:
         return [("transients", "engine transients", lambda note: transient_sections(True))]
 
