@@ -465,6 +465,8 @@ def sampled_engine_loop(cl: ClosedLoopEngine) -> dict:
 SAMPLED_METHOD = "rodas3"
 #: RODAS3 steps per ECU interval (1 ms) on the fast path
 SAMPLED_RODAS3_STEPS = 1
+#: ECU samples per mapaccum call of the sampled loop's run
+SAMPLED_CHUNK = 1000
 
 
 def _sampled_step(cl: ClosedLoopEngine, rtol: float, atol: float, method: str) -> dict:
@@ -542,20 +544,13 @@ def _sampled_step(cl: ClosedLoopEngine, rtol: float, atol: float, method: str) -
 _OUTPUT_CHUNK = 1001
 
 
-def _held_outputs(cl: ClosedLoopEngine, x: np.ndarray, u: np.ndarray, method: str,
-                  domain_only: bool = False) -> np.ndarray:
-    """The continuous part's outputs at the samples (columns of ``x``, ``u``): on the fast
-    path one compiled map of :data:`_OUTPUT_CHUNK` columns, chunk by chunk (the outputs
-    hold the surge lines' Newton steps: interpreted, they cost more than the run).
-    ``domain_only``: only the outputs the physical domain bounds, the other rows NaN (what
-    :func:`plants.simulation.check_domain` reads, a sixth of the graph)."""
+def _held_output_map(cl: ClosedLoopEngine, domain_only: bool):
+    """``(rows, compiled map)`` of :func:`_held_outputs`'s fast path, built once per
+    closed loop."""
     from plants.compiled import compiled_graph
 
     parts = sampled_engine_loop(cl)
     held = parts["held"]
-    if method != "rodas3":  # the reference path: the graph as it is
-        return np.asarray(held.h_function.map(x.shape[1])(x, u, held.parameter_vector))
-    width = _OUTPUT_CHUNK
     key = "domain_map" if domain_only else "output_map"
     if key not in parts:
         rows = sorted({held.output_index(b.name) for b in held.domain
@@ -563,8 +558,25 @@ def _held_outputs(cl: ClosedLoopEngine, x: np.ndarray, u: np.ndarray, method: st
             else list(range(held.noutputs))
         fn = ca.Function("engine_sampled_" + key, [held.x, held.u, held.p], [held.h[rows]])
         parts[key] = (rows, compiled_graph(fn.map(f"engine_sampled_{key}s", "serial",
-                                                  width, [2], [])))
-    rows, fmap = parts[key]
+                                                  _OUTPUT_CHUNK, [2], [])))
+    return parts[key]
+
+
+def _held_outputs(cl: ClosedLoopEngine, x: np.ndarray, u: np.ndarray, method: str,
+                  domain_only: bool = False) -> np.ndarray:
+    """The continuous part's outputs at the samples (columns of ``x``, ``u``): on the fast
+    path one compiled map of :data:`_OUTPUT_CHUNK` columns, chunk by chunk (the outputs
+    hold the surge lines' Newton steps: interpreted, they cost more than the run).
+    ``domain_only``: only the outputs the physical domain bounds, the other rows NaN (what
+    :func:`plants.simulation.check_domain` reads, a sixth of the graph)."""
+    from plants.compiled import evaluate
+
+    parts = sampled_engine_loop(cl)
+    held = parts["held"]
+    if method != "rodas3":  # the reference path: the graph as it is
+        return np.asarray(held.h_function.map(x.shape[1])(x, u, held.parameter_vector))
+    width = _OUTPUT_CHUNK
+    rows, fmap = _held_output_map(cl, domain_only)
     m = x.shape[1]
     ys = np.full((held.noutputs, m), np.nan)
     for k0 in range(0, m, width):
@@ -572,8 +584,18 @@ def _held_outputs(cl: ClosedLoopEngine, x: np.ndarray, u: np.ndarray, method: st
         xa = np.repeat(x[:, k1 - 1:k1], width, axis=1)  # padded with a physical point
         ua = np.repeat(u[:, k1 - 1:k1], width, axis=1)
         xa[:, :k1 - k0], ua[:, :k1 - k0] = x[:, k0:k1], u[:, k0:k1]
-        ys[rows, k0:k1] = np.asarray(fmap(xa, ua, held.parameter_vector))[:, :k1 - k0]
+        # on numpy arrays (a FunctionBuffer): no conversion to and from DM per chunk
+        ys[rows, k0:k1] = evaluate(fmap, [xa, ua, held.parameter_vector])[0][0][
+            :, :k1 - k0]
     return ys
+
+
+def _sampled_run(built: dict, n: int):
+    """The step of :func:`_sampled_step` mapped over ``n`` samples (built once per
+    length: a few tenths of a second)."""
+    if n not in built["runs"]:
+        built["runs"][n] = built["step"].mapaccum("engine_ecu_run", n)
+    return built["runs"][n]
 
 
 def simulate_sampled_engine(cl: ClosedLoopEngine, t, x0, inputs=None, *, rtol: float = 1e-6,
@@ -641,12 +663,21 @@ def simulate_sampled_engine(cl: ClosedLoopEngine, t, x0, inputs=None, *, rtol: f
     scale = held.state_scales()
     nd = parts["delay"].nstates
     built = _sampled_step(cl, rtol, atol, method)
-    if n not in built["runs"]:
-        built["runs"][n] = built["step"].mapaccum("engine_ecu_run", n)
     w0 = float(P.output(xs0, base)[P.output_index("fuel_demand")])
     carry0 = np.concatenate([xs0[:nc] / scale, xs0[nc:], np.full(nd, w0)])
-    carries, records = run_samples(built["runs"][n], carry0, u_mid, times,
-                                   "sampled engine loop")
+    # in chunks of SAMPLED_CHUNK samples, one mapaccum each: the same steps in the same
+    # order as one call over the run (the carry passes through numpy exactly), without
+    # building a mapaccum of every run's length (0.3 s for 20,000 samples)
+    carries, records, k0 = [carry0[:, None]], [], 0
+    while k0 < n:
+        m = min(SAMPLED_CHUNK, n - k0)
+        c_k, r_k = run_samples(_sampled_run(built, m), carries[-1][:, -1],
+                               u_mid[:, k0:k0 + m], times[k0:k0 + m + 1],
+                               "sampled engine loop")
+        carries.append(c_k[:, 1:])
+        records.append(r_k)
+        k0 += m
+    carries, records = np.hstack(carries), np.hstack(records)
     xc = carries[:nc] * scale[:, None]
     # the held part's inputs at each sample: the applied demand, the others as sampled
     uh = np.empty((held.ninputs, n + 1))

@@ -595,6 +595,19 @@ def _sampled_run(model: CoupledEngineEcu, n: int, rtol: float = 1e-6, atol: floa
     input = (PT speed reference, load torque, load demand, ambient pressure and
     temperature, the selection's limits)."""
     key = ("run", n, rtol, atol, method)
+    if key not in model.cache:
+        graph = _sampled_graph(model, n, rtol, atol, method)
+        # compiled here, not where the graph was built: on a cold cache the report's
+        # workers compile (two models at once), not the process that forks them
+        model.cache[key] = dict(graph, run=compiled(graph["run"]) if method == RODAS3_METHOD
+                                else graph["run"])
+    return model.cache[key]
+
+
+def _sampled_graph(model: CoupledEngineEcu, n: int, rtol: float, atol: float, method: str):
+    """:func:`_sampled_run`'s dict with its run as a CasADi graph (not compiled), built
+    once per length."""
+    key = ("graph", n, rtol, atol, method)
     if key in model.cache:
         return model.cache[key]
     p, held, sel_law = model.plant, model.held, model.selection_law
@@ -673,7 +686,7 @@ def _sampled_run(model: CoupledEngineEcu, n: int, rtol: float = 1e-6, atol: floa
     # the scheduling read the same quantities): the same operations, fewer of them
     step = ca.Function("coupled_ecu_step", [carry, w], ca.cse([carry_next, record]))
     run = step.mapaccum("coupled_ecu_run", n)
-    out = {"run": compiled(run) if method == RODAS3_METHOD else run, "ext": ext_names,
+    out = {"run": run, "ext": ext_names,
            "nq": sel_law.nstates, "nx": {k: model.laws[k].nstates for k in LOOPS},
            "nd": nds, "scale": scale}
     model.cache[key] = out
@@ -685,22 +698,30 @@ def _output_map(model: CoupledEngineEcu):
     columns, built once per model (the report builds it before its workers fork:
     :func:`prepare_fast_path`)."""
     if "output_map" not in model.cache:
-        p = model.plant
-        ins = p.h_function.sx_in()  # common subexpressions merged: same numbers, less work
-        h = ca.Function("coupled_h", ins, ca.cse(p.h_function.call(ins)))
-        model.cache["output_map"] = compiled(h.map("coupled_outputs", "serial",
-                                                   CHUNK_SAMPLES + 1, [2], []))
+        model.cache["output_map"] = compiled(_output_graph(model))
     return model.cache["output_map"]
 
 
+def _output_graph(model: CoupledEngineEcu):
+    """:func:`_output_map` as a CasADi graph (not compiled), built once per model."""
+    if "output_graph" not in model.cache:
+        p = model.plant
+        ins = p.h_function.sx_in()  # common subexpressions merged: same numbers, less work
+        h = ca.Function("coupled_h", ins, ca.cse(p.h_function.call(ins)))
+        model.cache["output_graph"] = h.map("coupled_outputs", "serial", CHUNK_SAMPLES + 1,
+                                            [2], [])
+    return model.cache["output_graph"]
+
+
 def prepare_fast_path(model: CoupledEngineEcu) -> None:
-    """Build the studies' compiled run (:data:`CHUNK_SAMPLES` samples at the studies'
-    tolerances) and output map now: building them (the graph, its common subexpressions,
-    the C code whose hash names the cached library) costs about 1.5 s, which the
-    report's transient jobs, forked after this, inherit instead of each paying it."""
-    _sampled_run(model, CHUNK_SAMPLES, STUDY_RTOL, STUDY_ATOL, STUDY_METHOD)
+    """Build the graphs of the studies' run (:data:`CHUNK_SAMPLES` samples at the
+    studies' tolerances) and output map now, with their common subexpressions merged
+    (about 1 s): the report's transient jobs, forked after this, inherit them instead of
+    each building them. Each job then compiles them (on a warm cache: generates their C
+    code, whose hash finds the library)."""
+    _sampled_graph(model, CHUNK_SAMPLES, STUDY_RTOL, STUDY_ATOL, STUDY_METHOD)
     if STUDY_METHOD == RODAS3_METHOD:
-        _output_map(model)
+        _output_graph(model)
 
 
 def _outputs(model: CoupledEngineEcu, x: np.ndarray, u: np.ndarray, method: str) -> np.ndarray:
