@@ -469,6 +469,59 @@ def _in_parallel(parts, jobs: list[dict], jobs_n: int, progress, render) -> list
     return _assemble(parts, jobs, results)
 
 
+#: the thread-count functions of the OpenBLAS builds numpy and scipy load (get, set)
+_BLAS_THREADS = (("scipy_openblas_get_num_threads64_", "scipy_openblas_set_num_threads64_"),
+                 ("scipy_openblas_get_num_threads", "scipy_openblas_set_num_threads"),
+                 ("openblas_get_num_threads", "openblas_set_num_threads"))
+
+
+def _blas_thread_counts(count: int | None = None) -> dict:
+    """The loaded OpenBLAS libraries' thread counts (``{path: threads}``), each set to
+    ``count`` if given. The report's processes each run on one core of their own: a
+    second BLAS thread per process only contends for it (the trims' SVDs of 60 x 60
+    Jacobians took 40 times longer with two threads per process on two busy cores, the
+    position loops' jobs a third more CPU). Left as they are where the user chose
+    (``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``) or the libraries are not found."""
+    import ctypes
+    import os
+
+    if count is not None and any(os.environ.get(v) for v in ("OPENBLAS_NUM_THREADS",
+                                                             "OMP_NUM_THREADS")):
+        return {}
+    try:
+        import scipy.linalg  # noqa: F401  (its own OpenBLAS loaded, to be set too)
+
+        with open("/proc/self/maps") as fh:
+            paths = {ln.split()[-1] for ln in fh if "openblas" in ln.rsplit("/", 1)[-1]}
+    except (ImportError, OSError):
+        return {}
+    out = {}
+    for path in sorted(paths):
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for get, put in _BLAS_THREADS:
+            if hasattr(lib, get) and hasattr(lib, put):
+                out[path] = int(getattr(lib, get)())
+                if count is not None:
+                    getattr(lib, put)(int(count))
+                break
+    return out
+
+
+def _restore_blas_threads(counts: dict) -> None:
+    """Set the thread counts :func:`_blas_thread_counts` returned back."""
+    import ctypes
+
+    for path, n in counts.items():
+        lib = ctypes.CDLL(path)
+        for _get, put in _BLAS_THREADS:
+            if hasattr(lib, put):
+                getattr(lib, put)(n)
+                break
+
+
 def build_sections(quick: bool = False, progress=None, data: dict | None = None,
                    artifacts: dict | None = None, render=None) -> list[Section]:
     """Run every part; a part that raises becomes a section with one failed check.
@@ -492,6 +545,12 @@ def build_sections(quick: bool = False, progress=None, data: dict | None = None,
         note(f"computing {len(parts)} parts ({', '.join(p[1] for p in parts)}) as "
              f"{len(jobs)} jobs on {procs} process{'es' if procs > 1 else ''}")
     if procs > 1:
-        return _in_parallel(parts, jobs, jobs_n, progress, render)
+        # one BLAS thread per process (inherited by the workers), as it was afterwards
+        before = _blas_thread_counts()
+        _blas_thread_counts(1)
+        try:
+            return _in_parallel(parts, jobs, jobs_n, progress, render)
+        finally:
+            _restore_blas_threads(before)
     local = _Progress(progress)
     return _assemble(parts, jobs, {k: _here(j, local, render) for k, j in enumerate(jobs)})

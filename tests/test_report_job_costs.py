@@ -1,0 +1,60 @@
+"""What the report's job runner saves (validation.report_content, issue 16): one BLAS
+thread per process in the workers (the caller's count back afterwards), and the
+prerequisite's shared steady states, inherited by the transient jobs."""
+
+import pytest
+
+from validation import report_content
+from validation.results import Section, check_le
+
+
+def _blas_part(quick):
+    counts = report_content._blas_thread_counts()
+    return [Section("blas", "BLAS", checks=[check_le(
+        "largest BLAS thread count in the worker", float(max(counts.values())), 1.0, "-",
+        str(counts))])]
+
+
+def test_workers_run_one_blas_thread_and_the_caller_keeps_its_own(monkeypatch):
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    before = report_content._blas_thread_counts()
+    if not before:
+        pytest.skip("no OpenBLAS library found in this process")
+    # a count of two here, so that the workers' one is theirs, not inherited by chance
+    report_content._blas_thread_counts(2)
+    try:
+        monkeypatch.setenv("TURBOCTL_JOBS", "2")
+        monkeypatch.setattr(report_content, "report_parts", lambda data=None: [
+            ("a", "a", _blas_part), ("b", "b", _blas_part)])
+        sections = report_content.build_sections(True)
+        assert [s.key for s in sections] == ["blas", "blas"]
+        assert all(s.passed for s in sections), [s.checks[0].detail for s in sections]
+        assert set(report_content._blas_thread_counts().values()) == {2}
+    finally:
+        report_content._restore_blas_threads(before)
+
+
+def test_the_users_blas_threads_are_left_alone(monkeypatch):
+    before = report_content._blas_thread_counts()
+    if not before:
+        pytest.skip("no OpenBLAS library found in this process")
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    report_content._blas_thread_counts(2)
+    try:
+        assert report_content._blas_thread_counts(1) == {}
+        assert set(report_content._blas_thread_counts().values()) == {2}
+    finally:
+        report_content._restore_blas_threads(before)
+
+
+def test_transient_jobs_tell_the_prerequisite_their_days(monkeypatch):
+    """The full report's transient jobs name every day for the prerequisite to trim its
+    maximum and idle at; the quick one none (its one run at ISA trims its own)."""
+    from validation import engine_transients as et
+
+    monkeypatch.setattr(report_content, "_SHARED", {})
+    report_content._transient_jobs(False)
+    assert [d.name for d in report_content._SHARED["transient_days"]] == list(et.DAYS)
+    report_content._transient_jobs(True)
+    assert report_content._SHARED["transient_days"] == []
