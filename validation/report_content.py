@@ -254,11 +254,11 @@ def report_parts(data: dict | None = None, artifacts: dict | None = None
 #: estimated cost of a job [s on one core, measured: the CPU time its progress step
 #: shows], by key (the longest start first, so that the cores finish together); a job not
 #: listed counts as 2 s
-_JOB_COST = {"transient_accel": 6.6, "transient_decel": 5.9, "transient_accept": 5.2,
-             "transient_dump": 3.8, "transients": 4.0, "loop_fcu": 3.6, "loop_igv": 3.4,
-             "loop_pts": 3.4, "seed": 1.8, "data": 3.0, "engine_protection": 4.2,
-             "engine_air": 3.6, "engine_limiter": 2.3, "engine_load": 1.3,
-             "engine_load_no_limiters": 1.3, "engine_fuel": 0.6}
+_JOB_COST = {"transient_accel": 3.3, "transient_decel": 2.5, "transient_accept": 3.2,
+             "transient_dump": 2.5, "transients": 3.0, "loop_fcu": 1.9, "loop_igv": 2.2,
+             "loop_pts": 2.1, "seed": 1.4, "data": 3.0, "engine_protection": 3.5,
+             "engine_air": 3.0, "engine_limiter": 1.8, "engine_load": 1.2,
+             "engine_load_no_limiters": 1.1, "engine_fuel": 0.4}
 
 
 def report_jobs() -> int:
