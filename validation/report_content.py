@@ -134,15 +134,22 @@ def _quiet(text: str) -> None:
 
 def _engine_prerequisite() -> None:
     """The engine plant, its outer loop (tuned: the costliest step shared by the engine
-    studies and the transients), the closed-loop engine and the coupled ECU model, built
-    in this process. (Their compiled functions are built by the first job that runs
+    studies and the transients), the closed-loop engine and the coupled ECU model with
+    its run's graph (:func:`validation.engine_transients.prepare_fast_path`), built in
+    this process. (Their compiled functions are built by the first job that runs
     them: on a cold cache two workers compile the two models' at once, and a library
     being compiled is waited for, not compiled twice: plants.compiled.)"""
     from . import engine_closed_loop as ecl
     from . import engine_transients as et
 
     ecl.engine_design()
-    et.coupled_engine_ecu()
+    model = et.coupled_engine_ecu()
+    et.prepare_fast_path(model)
+    # the steady states every transient job reads (each day's flat-rated maximum, a
+    # secant of trims, and its idle), trimmed once here rather than once per job
+    for day in _SHARED.get("transient_days", ()):
+        model.maximum(day)
+        model.engine_steady(day, model.idle())
     _closed_loop_engine()
 
 
@@ -206,6 +213,8 @@ def _transient_jobs(quick: bool):
     them, one job per manoeuvre (every day; quick: the load acceptance at ISA, one job)."""
     from . import engine_transients as et
 
+    # the days the prerequisite trims the shared steady states at (_engine_prerequisite)
+    _SHARED["transient_days"] = [] if quick else list(et.DAYS.values())
     if quick:
         return [("transients", "engine transients", lambda note: transient_sections(True))]
 
@@ -245,11 +254,11 @@ def report_parts(data: dict | None = None, artifacts: dict | None = None
 #: estimated cost of a job [s on one core, measured: the CPU time its progress step
 #: shows], by key (the longest start first, so that the cores finish together); a job not
 #: listed counts as 2 s
-_JOB_COST = {"transient_accel": 6.6, "transient_decel": 5.9, "transient_accept": 5.2,
-             "transient_dump": 3.8, "transients": 4.0, "loop_fcu": 3.6, "loop_igv": 3.4,
-             "loop_pts": 3.4, "seed": 1.8, "data": 3.0, "engine_protection": 4.2,
-             "engine_air": 3.6, "engine_limiter": 2.3, "engine_load": 1.3,
-             "engine_load_no_limiters": 1.3, "engine_fuel": 0.6}
+_JOB_COST = {"transient_accel": 3.3, "transient_decel": 2.5, "transient_accept": 3.2,
+             "transient_dump": 2.5, "transients": 3.0, "loop_fcu": 1.9, "loop_igv": 2.2,
+             "loop_pts": 2.1, "seed": 1.4, "data": 3.0, "engine_protection": 3.5,
+             "engine_air": 3.0, "engine_limiter": 1.8, "engine_load": 1.2,
+             "engine_load_no_limiters": 1.1, "engine_fuel": 0.4}
 
 
 def report_jobs() -> int:
@@ -460,6 +469,59 @@ def _in_parallel(parts, jobs: list[dict], jobs_n: int, progress, render) -> list
     return _assemble(parts, jobs, results)
 
 
+#: the thread-count functions of the OpenBLAS builds numpy and scipy load (get, set)
+_BLAS_THREADS = (("scipy_openblas_get_num_threads64_", "scipy_openblas_set_num_threads64_"),
+                 ("scipy_openblas_get_num_threads", "scipy_openblas_set_num_threads"),
+                 ("openblas_get_num_threads", "openblas_set_num_threads"))
+
+
+def _blas_thread_counts(count: int | None = None) -> dict:
+    """The loaded OpenBLAS libraries' thread counts (``{path: threads}``), each set to
+    ``count`` if given. The report's processes each run on one core of their own: a
+    second BLAS thread per process only contends for it (the trims' SVDs of 60 x 60
+    Jacobians took 40 times longer with two threads per process on two busy cores, the
+    position loops' jobs a third more CPU). Left as they are where the user chose
+    (``OPENBLAS_NUM_THREADS``, ``OMP_NUM_THREADS``) or the libraries are not found."""
+    import ctypes
+    import os
+
+    if count is not None and any(os.environ.get(v) for v in ("OPENBLAS_NUM_THREADS",
+                                                             "OMP_NUM_THREADS")):
+        return {}
+    try:
+        import scipy.linalg  # noqa: F401  (its own OpenBLAS loaded, to be set too)
+
+        with open("/proc/self/maps") as fh:
+            paths = {ln.split()[-1] for ln in fh if "openblas" in ln.rsplit("/", 1)[-1]}
+    except (ImportError, OSError):
+        return {}
+    out = {}
+    for path in sorted(paths):
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for get, put in _BLAS_THREADS:
+            if hasattr(lib, get) and hasattr(lib, put):
+                out[path] = int(getattr(lib, get)())
+                if count is not None:
+                    getattr(lib, put)(int(count))
+                break
+    return out
+
+
+def _restore_blas_threads(counts: dict) -> None:
+    """Set the thread counts :func:`_blas_thread_counts` returned back."""
+    import ctypes
+
+    for path, n in counts.items():
+        lib = ctypes.CDLL(path)
+        for _get, put in _BLAS_THREADS:
+            if hasattr(lib, put):
+                getattr(lib, put)(n)
+                break
+
+
 def build_sections(quick: bool = False, progress=None, data: dict | None = None,
                    artifacts: dict | None = None, render=None) -> list[Section]:
     """Run every part; a part that raises becomes a section with one failed check.
@@ -483,6 +545,12 @@ def build_sections(quick: bool = False, progress=None, data: dict | None = None,
         note(f"computing {len(parts)} parts ({', '.join(p[1] for p in parts)}) as "
              f"{len(jobs)} jobs on {procs} process{'es' if procs > 1 else ''}")
     if procs > 1:
-        return _in_parallel(parts, jobs, jobs_n, progress, render)
+        # one BLAS thread per process (inherited by the workers), as it was afterwards
+        before = _blas_thread_counts()
+        _blas_thread_counts(1)
+        try:
+            return _in_parallel(parts, jobs, jobs_n, progress, render)
+        finally:
+            _restore_blas_threads(before)
     local = _Progress(progress)
     return _assemble(parts, jobs, {k: _here(j, local, render) for k, j in enumerate(jobs)})
