@@ -22,7 +22,11 @@ def test_workers_run_one_blas_thread_and_the_caller_keeps_its_own(monkeypatch):
     if not before:
         pytest.skip("no OpenBLAS library found in this process")
     # a count of two here, so that the workers' one is theirs, not inherited by chance
+    # (a library built for one thread, as another package may load, stays at one: the
+    # reference is what the libraries report after the setting)
     report_content._blas_thread_counts(2)
+    caller = report_content._blas_thread_counts()
+    assert max(caller.values()) == 2
     try:
         monkeypatch.setenv("TURBOCTL_JOBS", "2")
         monkeypatch.setattr(report_content, "report_parts", lambda data=None: [
@@ -30,7 +34,7 @@ def test_workers_run_one_blas_thread_and_the_caller_keeps_its_own(monkeypatch):
         sections = report_content.build_sections(True)
         assert [s.key for s in sections] == ["blas", "blas"]
         assert all(s.passed for s in sections), [s.checks[0].detail for s in sections]
-        assert set(report_content._blas_thread_counts().values()) == {2}
+        assert report_content._blas_thread_counts() == caller
     finally:
         report_content._restore_blas_threads(before)
 
@@ -39,11 +43,14 @@ def test_the_users_blas_threads_are_left_alone(monkeypatch):
     before = report_content._blas_thread_counts()
     if not before:
         pytest.skip("no OpenBLAS library found in this process")
-    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     report_content._blas_thread_counts(2)
+    chosen = report_content._blas_thread_counts()
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "2")
     try:
         assert report_content._blas_thread_counts(1) == {}
-        assert set(report_content._blas_thread_counts().values()) == {2}
+        assert report_content._blas_thread_counts() == chosen
     finally:
         report_content._restore_blas_threads(before)
 
