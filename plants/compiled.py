@@ -30,8 +30,10 @@ from .cache import cache_folder
 __all__ = ["compiled", "compiled_graph", "compiled_with_jacobian", "compiler_available",
            "evaluate", "cache_folder", "COMPILE_FLAGS", "JACOBIAN_FLAGS", "STATE_JACOBIAN_FLAGS"]
 
-#: compiler flags of the cached libraries (part of the cache key)
-COMPILE_FLAGS = ("-O2", "-shared", "-fPIC")
+#: compiler flags of the cached libraries (part of the cache key); -O1: the coupled
+#: transient step compiles in 10 s instead of 15 at -O2 and runs as fast (21x real time
+#: either way, bench/bench_engine_transients.py), with the same numbers (no -ffast-math)
+COMPILE_FLAGS = ("-O1", "-shared", "-fPIC")
 #: optimization of a Jacobian's translation unit: ten times the code of its function and
 #: called a few times per run (CVODES refactors rarely), so compile time matters more
 #: than speed there (-O0: 4-5 s for the engine's, against 30 s at -O1)
