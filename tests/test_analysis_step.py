@@ -5,6 +5,8 @@ evaluator also uses), the stacked frequency response and the disk margins replac
 python-control calls with a Python loop per sample / frequency; each must give
 python-control's numbers to rounding (the report's check values must not move)."""
 
+import math
+
 import control
 import numpy as np
 import pytest
@@ -117,3 +119,23 @@ def test_loop_metrics_as_with_python_control(loops, discrete, monkeypatch):
         assert got.keys() == ref.keys()
         for key, value in ref.items():
             assert got[key] == pytest.approx(value, rel=1e-10, abs=1e-12), key
+
+
+def test_disk_gain_margin_in_db_from_alpha(loops):
+    """The disk-based gain margin is python-control's (already in dB: not 20 log10 of it
+    again) and agrees with the disk margin alpha through the balanced disk's real-axis
+    intercept gamma_max = (1 + alpha/2) / (1 - alpha/2) (Seiler, Packard and Gahinet, 'An
+    introduction to disk margins', IEEE Control Systems 2020); the reference is that
+    formula, not the implementation."""
+    for loop in loops:
+        for discrete in (True, False):
+            m = loop_metrics(loop, discrete)
+            alpha = m["disk_margin"]
+            if alpha >= 2:  # the disk covers every gain increase
+                assert m["disk_gain_margin_db"] == math.inf
+                continue
+            expected = 20 * math.log10((1 + alpha / 2) / (1 - alpha / 2))
+            assert math.isclose(m["disk_gain_margin_db"], expected, rel_tol=1e-9), \
+                (loop.name, discrete, m["disk_gain_margin_db"], expected)
+            # the disk margin is the more conservative one
+            assert m["disk_gain_margin_db"] <= m["gain_margin_db"] + 1e-9

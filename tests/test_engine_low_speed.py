@@ -23,9 +23,9 @@ def engine():
     return plants.load("engine")
 
 
-def _lpc(p, flow, speed, igv, stagger):
+def _lpc(p, flow, speed, igv, stagger, stages=5):
     return axial_compressor(
-        flow, speed, 99_300.0, 288.15, math.pi / 2 - igv, stages=5,
+        flow, speed, 99_300.0, 288.15, math.pi / 2 - igv, stages=stages,
         mean_radius=p.lpc_mean_radius, first_area=p.lpc_inlet_area,
         contraction=p.lpc_area_contraction, rotor_inlet_angle=p.lpc_rotor_inlet_angle,
         rotor_outlet_angle=p.lpc_rotor_outlet_angle,
@@ -51,15 +51,7 @@ def test_a_closed_stator_row_unloads_the_next_rotor_only_through_its_swirl(engin
     assert inc(turned)[0] == pytest.approx(inc(fixed)[0], abs=1e-12)
     assert inc(turned)[1] < inc(fixed)[1] - 3 * DEG
     # the rotor-2 incidence the triangle gives, from the stage-2 axial velocity
-    st2 = axial_compressor(
-        1.6, 0.6 * 2400.0, 99_300.0, 288.15, math.pi / 2 - 35 * DEG, stages=1,
-        mean_radius=p.lpc_mean_radius, first_area=p.lpc_inlet_area,
-        contraction=p.lpc_area_contraction, rotor_inlet_angle=p.lpc_rotor_inlet_angle,
-        rotor_outlet_angle=p.lpc_rotor_outlet_angle,
-        stator_inlet_angle=p.lpc_stator_inlet_angle,
-        stator_outlet_angle=p.lpc_stator_outlet_angle,
-        work_done_factor=p.lpc_work_done_factor, stage_efficiency=p.lpc_stage_efficiency,
-        friction_group=p.lpc_friction_group, gas=AIR, stator_stagger=(10 * DEG,))
+    st2 = _lpc(*args, (10 * DEG,), stages=1)
     rho2 = float(st2["p_out"]) / (float(AIR.R) * float(st2["T_out"]))
     cx2 = 1.6 / (rho2 * p.lpc_inlet_area * p.lpc_area_contraction)
     u = 0.6 * 2400.0 * p.lpc_mean_radius

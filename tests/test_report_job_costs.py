@@ -2,10 +2,25 @@
 thread per process in the workers (the caller's count back afterwards), and the
 prerequisite's shared steady states, inherited by the transient jobs."""
 
+import os
+
 import pytest
 
 from validation import report_content
 from validation.results import Section, check_le
+
+
+def _openblas_counts() -> dict:
+    """The loaded OpenBLAS libraries' thread counts. numpy's and scipy's wheels (what
+    pyproject.toml installs) bundle OpenBLAS, so in CI none found is a failure; elsewhere
+    (numpy on MKL or Accelerate) the setting has nothing to act on and the test skips."""
+    counts = report_content._blas_thread_counts()
+    if not counts:
+        if os.environ.get("CI"):
+            pytest.fail("no OpenBLAS library found in this process: numpy's and scipy's "
+                        "wheels bundle one; the BLAS-thread setting would act on nothing")
+        pytest.skip("no OpenBLAS library found in this process")
+    return counts
 
 
 def _blas_part(quick):
@@ -18,9 +33,7 @@ def _blas_part(quick):
 def test_workers_run_one_blas_thread_and_the_caller_keeps_its_own(monkeypatch):
     monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
-    before = report_content._blas_thread_counts()
-    if not before:
-        pytest.skip("no OpenBLAS library found in this process")
+    before = _openblas_counts()
     # a count of two here, so that the workers' one is theirs, not inherited by chance
     # (a library built for one thread, as another package may load, stays at one: the
     # reference is what the libraries report after the setting)
@@ -40,9 +53,7 @@ def test_workers_run_one_blas_thread_and_the_caller_keeps_its_own(monkeypatch):
 
 
 def test_the_users_blas_threads_are_left_alone(monkeypatch):
-    before = report_content._blas_thread_counts()
-    if not before:
-        pytest.skip("no OpenBLAS library found in this process")
+    before = _openblas_counts()
     monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
     monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
     report_content._blas_thread_counts(2)
